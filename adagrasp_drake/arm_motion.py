@@ -33,27 +33,32 @@ def motion_duration(q_start, q_goal, max_speed: float = MAX_JOINT_SPEED) -> floa
     return max(MIN_DURATION, 1.5 * step / max_speed)
 
 
-def joint_trajectory(waypoints, t_start: float, *, max_speed: float = MAX_JOINT_SPEED
-                     ) -> PiecewisePolynomial:
+def joint_trajectory(waypoints, t_start: float, *, max_speed: float = MAX_JOINT_SPEED,
+                     min_duration: float = MIN_DURATION) -> PiecewisePolynomial:
     """A trajectory through joint-angle ``waypoints`` (K x 7, rad) starting at ``t_start`` (s),
     at rest at both ends.
 
     Two waypoints: one cubic Hermite timed by :func:`motion_duration`. More: a cubic spline with
     continuous second derivatives through all of them (the arm does not stop at each), its
-    segments timed in proportion to their largest joint step. Raises ValueError for fewer than
-    two waypoints or non-finite values.
+    segments timed in proportion to their largest joint step. The motion lasts at least
+    ``min_duration`` (s; at least :data:`MIN_DURATION`), which bounds the speed of a short
+    Cartesian move that needs little joint motion. Raises ValueError for fewer than two waypoints
+    or non-finite values.
     """
     q = np.atleast_2d(np.asarray(waypoints, dtype=float))
     if q.shape[0] < 2 or q.shape[1] != len(ARM_JOINTS) or not np.all(np.isfinite(q)):
         raise ValueError(f"waypoints must be at least 2 finite rows of {len(ARM_JOINTS)} joint "
                          f"angles, got shape {q.shape}")
+    if not np.isfinite(min_duration) or min_duration < 0:
+        raise ValueError(f"min_duration must be a finite number >= 0 s, got {min_duration!r}")
+    shortest = max(MIN_DURATION, float(min_duration))
     zero = np.zeros(len(ARM_JOINTS))
     if len(q) == 2:
-        times = [t_start, t_start + motion_duration(q[0], q[1], max_speed)]
+        times = [t_start, t_start + max(shortest, motion_duration(q[0], q[1], max_speed))]
         return PiecewisePolynomial.CubicHermite(times, q.T, np.column_stack([zero, zero]))
     steps = np.max(np.abs(np.diff(q, axis=0)), axis=1)
-    total = max(MIN_DURATION, 1.5 * steps.sum() / max_speed)
-    durations = np.maximum(steps / max(steps.sum(), 1e-12) * total, MIN_DURATION / len(steps))
+    total = max(shortest, 1.5 * steps.sum() / max_speed)
+    durations = np.maximum(steps / max(steps.sum(), 1e-12) * total, shortest / len(steps))
     times = t_start + np.concatenate([[0.0], np.cumsum(durations)])
     return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(times, q.T, zero, zero)
 

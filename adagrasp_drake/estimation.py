@@ -53,6 +53,12 @@ noise one expects (the paper's hardware reached about 3 mm), far below a wrong-f
 
 MIN_CONTACTS = 3
 """Fewest side-surface contacts an estimate is made from (the paper's closed form needs three)."""
+MIN_CONTACTS_WITH_NORMALS = 2
+"""Fewest side contacts of a rotating body when every contact has a measured normal: each gives
+the axis directly (the point moved inwards by the section radius along the normal)."""
+
+NORMAL_TOLERANCE = math.radians(10.0)
+"""Error of a measured contact normal accepted when two contacts place a rotating body's axis."""
 
 CAP_BAND = 1e-3
 """A contact without a normal closer than this (m) to the height of a flat top or bottom face is
@@ -228,8 +234,10 @@ def estimate_pose_error(
     threshold = _positive("outlier_threshold", outlier_threshold, "m")
     points_W, normals_W, has_normal = _parse_contacts(contacts)
     R_NW, p_NW = _inverse_pose("X_WO_nominal", X_WO_nominal)
-    if len(points_W) < MIN_CONTACTS:
-        return _refused(f"needs at least {MIN_CONTACTS} contacts, got {len(points_W)}")
+    needed = (MIN_CONTACTS_WITH_NORMALS if obj.rotating and len(points_W) and has_normal.all()
+              else MIN_CONTACTS)
+    if len(points_W) < needed:
+        return _refused(f"needs at least {needed} contacts, got {len(points_W)}")
     points = points_W @ R_NW.T + p_NW
     normals = normals_W @ R_NW.T
     on_cap = _on_cap(obj, points, normals, has_normal)
@@ -240,9 +248,12 @@ def estimate_pose_error(
         listed = ", ".join(str(i) for i in ignored)
         notes.append(f"contacts {listed} are on a flat top or bottom face, which carries no "
                      "planar information: ignored")
-    if len(side) < MIN_CONTACTS:
-        return _refused(f"needs at least {MIN_CONTACTS} contacts on the side surface, got "
+    if len(side) < needed:
+        return _refused(f"needs at least {needed} contacts on the side surface, got "
                         f"{len(side)}", ignored=ignored, notes=notes)
+    if obj.rotating and len(side) < MIN_CONTACTS:
+        return _axis_from_normals(obj, points[list(side)], normals[list(side)], side, ignored,
+                                  notes, threshold)
     free = (0, 1) if obj.rotating or components == "position" else (0, 1, 2)
     problem = _Problem(obj, points, normals, has_normal, free, threshold, _length_scale(obj))
     fit_subset = partial(_fit_rotating if obj.rotating else _fit_polygon, problem)
@@ -527,6 +538,44 @@ def _fit_rotating(problem: _Problem, indices: Sequence[int]) -> _Fit:
     offset = fit.q[:2] - mean
     mirror = mean + 2.0 * along * (offset @ along) - offset
     return _select(problem, [fit, _refine_rotating(obj, points, mirror)])
+
+
+def _axis_from_normals(obj: ObjectModel, points: np.ndarray, normals: np.ndarray,
+                       used: tuple[int, ...], ignored: tuple[int, ...], notes: list[str],
+                       threshold: float) -> PoseErrorEstimate:
+    """The axis of a rotating body from too few contacts for the circle fit, with their normals.
+
+    Each contact gives the axis at its point moved inwards by the section radius along the
+    horizontal part of its measured normal; the estimate is their mean, refined on the exact
+    signed distance from there (which picks the one of the two circle intersections the normals
+    point to). Refused when a normal is nearly vertical or the contacts' axes disagree by more
+    than ``threshold`` (m) plus what a :data:`NORMAL_TOLERANCE` error of the normals explains."""
+    horizontal = normals[:, :2]
+    size = np.linalg.norm(horizontal, axis=1)
+    if np.any(size < 0.2):
+        return _refused("a contact normal is nearly vertical: it does not show where the axis is",
+                        used=used, ignored=ignored, notes=notes)
+    radii = np.array([obj.cross_section(min(max(z, 0.0), obj.height)).radius
+                      for z in points[:, 2]])
+    axes = points[:, :2] - radii[:, None] * horizontal / size[:, None]
+    spread = float(np.max(np.linalg.norm(axes - axes.mean(axis=0), axis=1)))
+    allowed = threshold + float(np.max(radii)) * math.tan(NORMAL_TOLERANCE)
+    if 2.0 * spread > allowed:
+        return _refused(f"the contacts' normals put the axis {2 * spread * 1000:.1f} mm apart, "
+                        f"more than the {allowed * 1000:.1f} mm the outlier threshold and a "
+                        f"{math.degrees(NORMAL_TOLERANCE):g} deg normal error allow",
+                        used=used, ignored=ignored, notes=notes)
+    centre = axes.mean(axis=0)
+    fit = _refine_rotating(obj, points, centre)
+    if np.linalg.norm(fit.q[:2] - centre) > allowed:
+        fit = _Fit(np.array([centre[0], centre[1], 0.0]),
+                   _rotating_model(obj, points, np.array([centre[0], centre[1], 0.0]))[0],
+                   np.zeros((len(points), 3)), None)
+    notes = list(notes) + [f"from {len(points)} contacts and their measured normals"]
+    return PoseErrorEstimate(
+        dx=float(fit.q[0]), dy=float(fit.q[1]), dtheta=0.0,
+        residual_rms=float(np.sqrt(np.mean(fit.residuals**2))), contacts_used=tuple(used),
+        rejected=(), valid=True, reason="", ignored=ignored, notes=tuple(notes))
 
 
 def _circle_centre(obj: ObjectModel, points: np.ndarray) -> np.ndarray:

@@ -41,7 +41,8 @@ end of the overtravel without contact or the next commanded point is out of the 
 (the finger then holds its last reachable point). ``impedance_only`` (the baseline strategy) never
 switches: the finger goes under impedance straight to the planned contact point and ``s`` stays 0
 until the grasp command. ``idle`` holds the commanded point (or, in contact, keeps holding F_c);
-``retract`` goes straight back to the line's start with ``s = 0``.
+``retract`` goes back to the line's start (its fingertip by a linear joint motion, which keeps
+it in the workspace) with ``s = 0``.
 """
 
 from __future__ import annotations
@@ -91,8 +92,10 @@ class FingerCommand:
 
     ``E`` expected contact point, ``d`` unit push direction (inward normal at ``E``), ``I`` start of
     the contact point's approach line, ``contact_force`` F_c held in contact, ``grasp_force`` F_g
-    (at most the 10 N fingertip limit), ``speed`` along the line, ``overtravel`` past ``E`` before
-    the finger counts as missed. Raises ValueError naming the offending field.
+    (at most the 10 N fingertip limit), ``speed`` along the line, ``lead_speed`` on the way from
+    where the finger is to the line's start (None: ``speed``; touches are detected there too),
+    ``overtravel`` past ``E`` before the finger counts as missed. Raises ValueError naming the
+    offending field.
 
     The touch itself is an impact the controller cannot soften (the reflected rotor inertia puts
     about 0.3 kg at the fingertip): at 10 mm/s a finger hitting a welded block peaked at 0.2-0.3 N
@@ -107,6 +110,7 @@ class FingerCommand:
     grasp_force: float = 0.0
     speed: float = 0.004
     overtravel: float = 0.015
+    lead_speed: float | None = None
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -121,11 +125,19 @@ class FingerCommand:
         object.__setattr__(self, "contact_force", _force(self.contact_force, "contact_force"))
         object.__setattr__(self, "grasp_force",
                            _force(self.grasp_force, "grasp_force", MAX_FINGERTIP_FORCE))
-        for name, upper in (("speed", 1.0), ("overtravel", 0.1)):
+        if self.lead_speed is None:
+            object.__setattr__(self, "lead_speed", self.speed)
+        for name, upper in (("speed", 1.0), ("overtravel", 0.1), ("lead_speed", 1.0)):
             value = float(getattr(self, name))
             if not math.isfinite(value) or value <= 0 or value > upper:
                 raise ValueError(f"finger command {name} must be in (0, {upper}], got {value!r}")
             object.__setattr__(self, name, value)
+
+    def speed_at(self, state: FingerState) -> float:
+        """The reference's speed (m/s) at ``state``'s arc length: ``lead_speed`` on the path's
+        first leg (to the line's start), ``speed`` on the line."""
+        first = float(np.linalg.norm(state.p1 - state.p0))
+        return self.lead_speed if state.sigma < first else self.speed
 
     @property
     def tip_line(self) -> tuple[np.ndarray, np.ndarray]:
@@ -205,7 +217,8 @@ class FingerState:
     """One finger's controller memory (packed into the LeafSystem's discrete state).
 
     ``mode`` index into MODES (-1: not started), ``s`` state function, the path (three waypoints,
-    its length and the reference's arc length ``sigma``), the impedance displacement ``e``/``e_dot``,
+    its length and the reference's arc length ``sigma``; with ``joint_leg`` the first leg follows
+    a linear joint motion from ``q0`` to ``q1``), the impedance displacement ``e``/``e_dot``,
     the force integrator ``xi`` (m), the touch point ``x_touch``, debounce counters, the command's
     line (for change detection), and the outputs: commanded point ``x_c`` and its velocity,
     joint targets ``q_c``/``v_c``.
@@ -224,6 +237,9 @@ class FingerState:
     x_touch: np.ndarray = field(default_factory=lambda: np.zeros(3))
     on_count: float = 0.0
     off_count: float = 0.0
+    joint_leg: float = 0.0
+    q0: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    q1: np.ndarray = field(default_factory=lambda: np.zeros(3))
     line: np.ndarray = field(default_factory=lambda: np.zeros(6))
     x_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
     xdot_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -232,8 +248,17 @@ class FingerState:
 
     _LAYOUT = (("mode", 1), ("s", 1), ("sigma", 1), ("length", 1), ("p0", 3), ("p1", 3),
                ("p2", 3), ("e", 3), ("e_dot", 3), ("xi", 1), ("x_touch", 3), ("on_count", 1),
-               ("off_count", 1), ("line", 6), ("x_c", 3), ("xdot_c", 3), ("q_c", 3), ("v_c", 3))
+               ("off_count", 1), ("joint_leg", 1), ("q0", 3), ("q1", 3), ("line", 6), ("x_c", 3), ("xdot_c", 3), ("q_c", 3), ("v_c", 3))
     SIZE = sum(n for _, n in _LAYOUT)
+
+    @classmethod
+    def offsets(cls) -> dict[str, int]:
+        """Where each field starts in the packed vector."""
+        starts, i = {}, 0
+        for name, n in cls._LAYOUT:
+            starts[name] = i
+            i += n
+        return starts
 
     def pack(self) -> np.ndarray:
         out = np.empty(self.SIZE)
@@ -268,10 +293,16 @@ def position_compliance(q, strength: float = 1.0) -> np.ndarray:
 
 
 def _path_point(state: FingerState) -> tuple[np.ndarray, np.ndarray]:
-    """Reference point at arc length ``sigma`` on p0 -> p1 -> p2 and the unit tangent there."""
+    """Reference point at arc length ``sigma`` on p0 -> p1 -> p2 and the unit tangent there.
+
+    With ``joint_leg`` the first leg is the fingertip's path under a linear joint motion from
+    ``q0`` to ``q1`` (parametrised by the straight leg's length), which never leaves the
+    workspace as a straight line between two reachable points can."""
     first = np.linalg.norm(state.p1 - state.p0)
     if state.sigma < first and first > 0:
         u = (state.p1 - state.p0) / first
+        if state.joint_leg:
+            return FINGER.forward(state.q0 + (state.sigma / first) * (state.q1 - state.q0)), u
         return state.p0 + state.sigma * u, u
     second = np.linalg.norm(state.p2 - state.p1)
     u = (state.p2 - state.p1) / second if second > 0 else np.zeros(3)
@@ -280,6 +311,7 @@ def _path_point(state: FingerState) -> tuple[np.ndarray, np.ndarray]:
 
 def _set_path(state: FingerState, start, via, end) -> None:
     state.p0, state.p1, state.p2 = (np.array(p, dtype=float) for p in (start, via, end))
+    state.joint_leg = 0.0
     state.length = float(np.linalg.norm(state.p1 - state.p0) + np.linalg.norm(state.p2 - state.p1))
     state.sigma = 0.0
 
@@ -293,6 +325,12 @@ def _reach_path(state: FingerState, cmd: FingerCommand, start, impedance_only: b
     off_line = np.linalg.norm(start - I_c - along * cmd.d)
     via = start if (off_line < 5e-4 and along >= 0.0) else I_c
     _set_path(state, start, via, end)
+    if via is I_c:
+        try:
+            state.q0, state.q1 = FINGER.inverse(start), FINGER.inverse(I_c)
+            state.joint_leg = 1.0
+        except UnreachableError:
+            pass  # the straight leg; the finger misses if it leaves the workspace
 
 
 def _enter(state: FingerState, cmd: FingerCommand, x_now: np.ndarray, impedance_only: bool) -> None:
@@ -311,7 +349,13 @@ def _enter(state: FingerState, cmd: FingerCommand, x_now: np.ndarray, impedance_
         _reach_path(state, cmd, x_now, impedance_only)
     elif cmd.mode == "retract":
         state.s = FREE
-        _set_path(state, x_now, x_now, cmd.tip_line[0])
+        target = cmd.tip_line[0]
+        _set_path(state, x_now, target, target)
+        try:
+            state.q0, state.q1 = FINGER.inverse(x_now), FINGER.inverse(target)
+            state.joint_leg = 1.0
+        except UnreachableError:
+            pass  # straight back
     elif cmd.mode == "grasp" and state.s not in (CONTACT, GRASP) and not impedance_only:
         # No contact to grasp from: approach as in reach; the grasp starts on touch.
         state.s = FREE
@@ -393,11 +437,11 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
             state.off_count = 0.0
     elif approaching:
         if impedance_only:
-            state.sigma = min(state.sigma + cmd.speed * h, state.length)
+            state.sigma = min(state.sigma + cmd.speed_at(state) * h, state.length)
         else:
             state.on_count = state.on_count + 1 if F_n >= F_on else 0.0
             if state.on_count == 0:
-                state.sigma = min(state.sigma + cmd.speed * h, state.length)
+                state.sigma = min(state.sigma + cmd.speed_at(state) * h, state.length)
         x_d, _ = _path_point(state)
         x_c = _impedance(state, x_d, -F_n * d, gains, h)
         if not impedance_only and state.on_count >= gains.debounce:
@@ -432,7 +476,7 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
         state.e = state.e + h * state.e_dot
         x_c = state.x_touch + state.e
     elif cmd.mode == "retract":
-        state.sigma = min(state.sigma + cmd.speed * h, state.length)
+        state.sigma = min(state.sigma + cmd.speed_at(state) * h, state.length)
         x_c, _ = _path_point(state)
     else:  # idle when free, grasped or missed: hold the commanded point
         x_c = state.x_c

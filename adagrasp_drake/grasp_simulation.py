@@ -230,6 +230,11 @@ class GraspSimulator:
         self._E = np.array([line.E for line in self._lines]).reshape(-1, 3)
         self._probe_cache: tuple[np.ndarray, np.ndarray] | None = None
 
+    @property
+    def lines(self) -> tuple[ApproachLine, ...]:
+        """The planned approach lines of the plan's fingers, in plan order (N frame)."""
+        return self._lines
+
     # --- reachability and lines ------------------------------------------------------------
 
     def reachable(self, k: int, tips_N) -> np.ndarray:

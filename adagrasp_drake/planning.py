@@ -292,7 +292,7 @@ EDGE_MARGIN = 0.003
 error or slip does not put the fingertip on an edge, where the normal is undefined."""
 
 
-def _inside_a_face(obj, E: np.ndarray, n: np.ndarray) -> bool:
+def inside_a_face(obj, E: np.ndarray, n: np.ndarray) -> bool:
     """Whether the surface around ``E`` within EDGE_MARGIN is one face with normal ``n``."""
     hit = obj.ray_intersection(E + 0.01 * n, -n)
     if hit is None or np.dot(hit.normal, n) < 1.0 - 1e-9:
@@ -324,7 +324,7 @@ def _finger_plan(obj, finger: str, X_OP: RigidTransform) -> FingerPlan | None:
         q_touch, spine_point = touch
         E, n = obj.closest_surface_point(spine_point)
         E, n = np.asarray(E).reshape(3), np.asarray(n).reshape(3)
-        if not _inside_a_face(obj, E, n):
+        if not inside_a_face(obj, E, n):
             continue
         tip = X_OB.multiply(FINGER.forward(q_touch))
         for distance in APPROACH_DISTANCES:

@@ -66,6 +66,18 @@ class PoseError:
             )
         return self
 
+    def then(self, other: PoseError) -> PoseError:
+        """The error ``T(self) · T(other)``: ``other`` expressed in the frame ``self`` moved to."""
+        c, s = math.cos(self.dtheta), math.sin(self.dtheta)
+        return PoseError(self.dx + c * other.dx - s * other.dy,
+                         self.dy + s * other.dx + c * other.dy, self.dtheta + other.dtheta)
+
+    def relative_to(self, base: PoseError) -> PoseError:
+        """The error ``T(base)^-1 · T(self)``: what is left of ``self`` once ``base`` is undone."""
+        c, s = math.cos(base.dtheta), math.sin(base.dtheta)
+        ex, ey = self.dx - base.dx, self.dy - base.dy
+        return PoseError(c * ex + s * ey, -s * ex + c * ey, self.dtheta - base.dtheta)
+
     def transform(self) -> RigidTransform:
         """``[Rz(Δθ) | (Δx, Δy, 0)]``: the true object frame in the nominal one."""
         return RigidTransform(RotationMatrix.MakeZRotation(self.dtheta), [self.dx, self.dy, 0.0])

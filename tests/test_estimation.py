@@ -185,6 +185,42 @@ def test_two_contacts_are_refused_with_zero_numbers():
 
 
 @pytest.mark.parametrize("name, layout", [
+    ("sphere_d72", ((170.0, 0.030), (190.0, 0.034))),
+    ("cylinder_d40_h200", ((160.0, 0.090), (200.0, 0.120))),
+    ("frustum_d40_d70_h90", ((10.0, 0.030), (60.0, 0.060))),
+], ids=["sphere-adjacent", "cylinder", "frustum"])
+def test_two_contacts_with_normals_give_a_rotating_body_s_axis(name, layout):
+    obj = objects.get(name)
+    error = PoseError(0.025, -0.010)
+    points, normals, _ = _world_contacts(obj, side_surface_points(obj, layout), error, YAWED)
+    contacts = [Contact(p, n) for p, n in zip(points, normals)]
+    estimate = estimate_pose_error(obj, YAWED, contacts)
+    _assert_exact(obj, estimate, error)
+    assert any("measured normals" in note for note in estimate.notes)
+
+
+def test_two_contacts_whose_normals_disagree_are_refused():
+    obj = objects.get("sphere_d72")
+    points, normals, _ = _world_contacts(obj, side_surface_points(obj, ((170.0, 0.03),
+                                                                        (190.0, 0.034))),
+                                         PoseError(0.01, 0.0))
+    turned = RotationMatrix.MakeZRotation(math.radians(20.0)).multiply(normals[1])
+    estimate = estimate_pose_error(obj, IDENTITY, [Contact(points[0], normals[0]),
+                                                    Contact(points[1], turned)])
+    assert not estimate.valid
+    assert "normals put the axis" in estimate.reason
+
+
+def test_two_contacts_need_normals_and_a_polygon_needs_three():
+    cuboid = objects.get("cuboid_40x60x200")
+    points, normals, _ = _world_contacts(cuboid, side_surface_points(cuboid, CUBOID_5[:2]),
+                                         PoseError(0.01, 0.0))
+    estimate = estimate_pose_error(cuboid, IDENTITY, [Contact(p, n) for p, n in zip(points,
+                                                                                    normals)])
+    assert not estimate.valid and "at least 3 contacts, got 2" in estimate.reason
+
+
+@pytest.mark.parametrize("name, layout", [
     ("cylinder_d40_h200", ((30.0, 0.08), (30.0, 0.12), (150.0, 0.10))),
     ("sphere_d72", ((0.0, 0.020), (0.0, 0.050), (180.0, 0.036))),
 ], ids=["cylinder-two-verticals", "sphere-one-vertical-plane"])

@@ -50,7 +50,7 @@ def _touch_scene():
     for name in ("in_contact", "p_FC", "n_F"):
         builder.Connect(sensor.GetOutputPort(name), estimator.GetInputPort(name))
     request = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
-        [0.0, 0.9, 10.0], np.array([[0.0, 1.0, 1.0], [0.0, 0.0, 0.0]]))))
+        [0.0, 0.9, 10.0], np.vstack([[0.0, 1.0, 1.0], np.zeros((4, 3))]))))
     builder.Connect(request.get_output_port(), estimator.GetInputPort("request"))
     diagram = builder.Build()
     return scene, sensor, estimator, diagram
@@ -103,13 +103,13 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     for name in ("arm_state", "hand_state", "in_contact", "p_FC", "n_F"):
         system.GetInputPort(name).FixValue(
             context, estimator.GetInputPort(name).Eval(live_context))
-    system.GetInputPort("request").FixValue(context, [0.0, 0.0])
+    system.GetInputPort("request").FixValue(context, [0.0, 0.0, 0.0, 0.0, 0.0])
     simulator = Simulator(system, context)
     simulator.AdvanceTo(0.05)
     assert system.GetOutputPort("served_request").Eval(context)[0] == 0.0
     assert system.GetOutputPort("estimate").Eval(context) is None
     assert not system.GetOutputPort("pose_error").Eval(context).any()
-    system.GetInputPort("request").FixValue(context, [4.0, 0.0])
+    system.GetInputPort("request").FixValue(context, [4.0, 0.0, 0.0, 0.0, 0.0])
     simulator.AdvanceTo(0.1)
     first = system.GetOutputPort("estimate").Eval(context)
     assert system.GetOutputPort("served_request").Eval(context)[0] == 4.0
@@ -122,7 +122,7 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     context2 = again.CreateDefaultContext()
     for name in ("arm_state", "hand_state", "in_contact", "p_FC", "n_F"):
         again.GetInputPort(name).FixValue(context2, estimator.GetInputPort(name).Eval(live_context))
-    again.GetInputPort("request").FixValue(context2, [4.0, 0.0])
+    again.GetInputPort("request").FixValue(context2, [4.0, 0.0, 0.0, 0.0, 0.0])
     Simulator(again, context2).AdvanceTo(0.05)
     second = again.GetOutputPort("estimate").Eval(context2)
     assert (second.dx, second.dy) == (first.dx, first.dy)

@@ -6,7 +6,7 @@ joint_trajectory`) from where the arm is commanded to be at that instant to the 
 waypoint, at rest at both ends. The output is the desired arm state ``[q_d; v_d]`` for
 ``plant.get_desired_state_input_port(arm)``: the trajectory and its derivative at the context's
 time, or the last commanded position when no motion is under way. ``done`` is 1 once the current
-trajectory has ended.
+trajectory has ended, ``goal_id`` the id of the goal it serves (0 before the first).
 """
 
 from __future__ import annotations
@@ -26,11 +26,13 @@ from adagrasp_drake.scene import ARM_JOINTS
 class ArmGoal:
     """A motion request: ``goal_id`` (increase it for every new motion) and joint-angle
     ``waypoints`` (K x 7, rad, in ``ARM_JOINTS`` order; the first is the start of the motion's
-    path after the current commanded position)."""
+    path after the current commanded position), the peak joint speed (rad/s) and the shortest
+    duration (s) of the motion."""
 
     goal_id: int
     waypoints: np.ndarray
     max_speed: float = MAX_JOINT_SPEED
+    min_duration: float = 0.0
 
     def __post_init__(self):
         q = np.atleast_2d(np.asarray(self.waypoints, dtype=float))
@@ -63,12 +65,15 @@ class _Motion:
     def done(self, t: float) -> bool:
         return self.trajectory is None or t >= self.trajectory.end_time()
 
+    def __deepcopy__(self, memo) -> _Motion:
+        return self  # immutable: Drake's state copies need not duplicate it
+
 
 class ArmController(LeafSystem):
     """Trajectory follower for the arm (see the module docstring).
 
     ``q_initial`` (7, rad) is held until the first goal. Inputs: ``goal`` (abstract ArmGoal or
-    None). Outputs: ``desired_state`` (14), ``done`` (1).
+    None). Outputs: ``desired_state`` (14), ``done`` (1), ``goal_id`` (1).
     """
 
     def __init__(self, q_initial, *, period: float = 0.01):
@@ -85,6 +90,9 @@ class ArmController(LeafSystem):
         self.DeclareVectorOutputPort("desired_state", 2 * len(ARM_JOINTS), self._calc_desired,
                                      prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("done", 1, self._calc_done, prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "goal_id", 1, lambda context, out: out.SetAtIndex(0, self._held(context).goal_id),
+            prerequisites_of_calc={self.abstract_state_ticket(self._motion)})
 
     def _held(self, context: Context) -> _Motion:
         return context.get_abstract_state(self._motion).get_value()
@@ -96,7 +104,7 @@ class ArmController(LeafSystem):
             return
         t = context.get_time()
         trajectory = joint_trajectory(np.vstack([motion.position(t), goal.waypoints]), t,
-                                      max_speed=goal.max_speed)
+                                      max_speed=goal.max_speed, min_duration=goal.min_duration)
         state.get_mutable_abstract_state(self._motion).set_value(
             _Motion(goal.goal_id, goal.waypoints[-1], trajectory))
 

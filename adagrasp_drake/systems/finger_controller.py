@@ -88,6 +88,16 @@ class HybridFingerController(LeafSystem):
                 plant.GetJointByName(j, hand_model).position_start()) for j in joints])
             self._out_index.append([actuated.index(j) for j in joints])
         self._n_actuated = len(actuated)
+        # Where each finger's mode, q_c and v_c sit in the packed discrete state (the desired
+        # state is read from there at every plant step, so without unpacking).
+        n, offsets = FingerState.SIZE, FingerState.offsets()
+        self._mode_at = np.repeat([i * n + offsets["mode"] for i in range(len(hand.FINGERS))], 3)
+        self._qc_at = np.concatenate([i * n + offsets["q_c"] + np.arange(3)
+                                      for i in range(len(hand.FINGERS))])
+        self._vc_at = np.concatenate([i * n + offsets["v_c"] + np.arange(3)
+                                      for i in range(len(hand.FINGERS))])
+        self._q_from = np.concatenate(self._q_index)
+        self._q_to = np.concatenate(self._out_index)
         self._strength = [hand.THUMB_STRENGTH if f == "thumb" else 1.0 for f in hand.FINGERS]
 
         self._state_port = self.DeclareVectorInputPort("hand_state", 2 * nq)
@@ -131,16 +141,14 @@ class HybridFingerController(LeafSystem):
         discrete_state.get_mutable_vector(self._xd).SetFromVector(np.concatenate(new))
 
     def _calc_desired(self, context: Context, output: BasicVector) -> None:
-        states = self.finger_states(context)
+        x = context.get_discrete_state(self._xd).get_value()
+        started = x[self._mode_at] >= 0
         out = np.zeros(2 * self._n_actuated)
-        q = self._state_port.Eval(context)[:self._nq]
-        for i, state in enumerate(states):
-            idx = np.array(self._out_index[i])
-            if state.mode < 0:
-                out[idx] = q[self._q_index[i]]
-            else:
-                out[idx] = state.q_c
-                out[self._n_actuated + idx] = state.v_c
+        if not started.all():
+            q = self._state_port.Eval(context)[:self._nq]
+            out[self._q_to] = q[self._q_from]
+        out[self._q_to[started]] = x[self._qc_at[started]]
+        out[self._n_actuated + self._q_to[started]] = x[self._vc_at[started]]
         output.SetFromVector(out)
 
     def _calc_s(self, context: Context, output: BasicVector) -> None:

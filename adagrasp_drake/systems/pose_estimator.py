@@ -1,16 +1,19 @@
 """ContactPoseEstimator: latch the pre-grasp contacts on request and fit the object pose error.
 
-The supervisor raises ``request`` = [id, components] (``id`` a counter, ``components`` 0 for
-all of dx, dy, dθ, 1 for the angle stage, 2 for the position stage of the paper's two-stage use).
-At its next periodic update the estimator takes the touching fingertips' contacts through the
-measured joint angles (:mod:`adagrasp_drake.contact_kinematics`), fits the pose error
-(:func:`adagrasp_drake.estimation.estimate_pose_error`) and holds the result until the next request.
+The supervisor raises ``request`` = [id, components, c_dx, c_dy, c_dθ] (``id`` a counter,
+``components`` 0 for all of dx, dy, dθ, 1 for the angle stage, 2 for the position stage of the
+paper's two-stage use; ``c`` the error the arm has already compensated, m and rad, so that the fit
+starts from, and the position stage holds the angle of, the pose the strategy now believes in). At
+its next periodic update the estimator takes the touching fingertips' contacts through the
+measured joint angles (:mod:`adagrasp_drake.contact_kinematics`), fits the pose error relative to
+``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.estimation.estimate_pose_error`), and holds the
+result, expressed again relative to the nominal pose (``c`` then the fit), until the next request.
 Only joint and tactile measurements enter; the object's true pose is never an input.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -21,6 +24,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from adagrasp_drake.contact_kinematics import RobotKinematics, world_contacts
 from adagrasp_drake.estimation import Contact, PoseErrorEstimate, estimate_pose_error
 from adagrasp_drake.objects import ObjectModel
+from adagrasp_drake.pose import PoseError
 
 COMPONENTS = ("all", "angle", "position")
 """The ``components`` code of the request input, by index."""
@@ -33,6 +37,9 @@ class Latched:
     request_id: int = 0
     contacts: tuple[Contact, ...] = ()
     estimate: PoseErrorEstimate | None = None
+
+    def __deepcopy__(self, memo) -> Latched:
+        return self  # immutable: Drake's state copies need not duplicate it
 
 
 @dataclass(frozen=True)
@@ -52,7 +59,7 @@ class ContactPoseEstimator(LeafSystem):
     """Pose-error estimator (see the module docstring).
 
     Inputs: ``arm_state``, ``hand_state`` (the plant's per-instance state outputs, [q; v]),
-    ``in_contact``, ``p_FC``, ``n_F`` (the TactileSensor's outputs), ``request`` (2).
+    ``in_contact``, ``p_FC``, ``n_F`` (the TactileSensor's outputs), ``request`` (5).
     Outputs: ``estimate`` (abstract ``PoseErrorEstimate`` or None), ``pose_error`` (5: dx m,
     dy m, dθ rad, valid 0/1, residual RMS m), ``served_request`` (1: the id answered).
     """
@@ -76,7 +83,7 @@ class ContactPoseEstimator(LeafSystem):
         self._in_contact_port = self.DeclareVectorInputPort("in_contact", n_fingers)
         self._p_port = self.DeclareVectorInputPort("p_FC", 3 * n_fingers)
         self._n_port = self.DeclareVectorInputPort("n_F", 3 * n_fingers)
-        self._request_port = self.DeclareVectorInputPort("request", 2)
+        self._request_port = self.DeclareVectorInputPort("request", 5)
         self._latched = self.DeclareAbstractState(AbstractValue.Make(Latched()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
@@ -94,7 +101,7 @@ class ContactPoseEstimator(LeafSystem):
         return context.get_abstract_state(self._latched).get_value()
 
     def _update(self, context: Context, state: State) -> None:
-        request_id, code = self._request_port.Eval(context)
+        request_id, code, *compensated = self._request_port.Eval(context)
         request_id = int(round(request_id))
         if request_id <= self._held(context).request_id:
             return
@@ -107,8 +114,13 @@ class ContactPoseEstimator(LeafSystem):
             self._arm_port.Eval(context)[:n_arm], self._hand_port.Eval(context)[:n_hand],
             self._in_contact_port.Eval(context), self._p_port.Eval(context),
             self._n_port.Eval(context), encoder_sigma=self._noise.sigma, rng=rng)
-        estimate = estimate_pose_error(self._object, self._X_WO_nominal, contacts,
+        base = PoseError(*map(float, compensated))
+        estimate = estimate_pose_error(self._object,
+                                       self._X_WO_nominal.multiply(base.transform()), contacts,
                                        components=components)
+        if estimate.valid:
+            total = base.then(estimate.as_pose_error())
+            estimate = replace(estimate, dx=total.dx, dy=total.dy, dtheta=total.dtheta)
         state.get_mutable_abstract_state(self._latched).set_value(
             Latched(request_id, tuple(contacts), estimate))
 

@@ -3,8 +3,9 @@
 One system for all fingertips scans ``contact_results`` once per update (scanning it in several
 systems is the costly part). Like the paper's fingertip sensor it measures in each fingertip's own
 frame F (``{finger}_tip``): whether the fingertip touches the object, where (the centroid of the
-contact patch, on the pressed skin), the contact normal (the area-weighted normal of the hydroelastic contact surface, not the force
-direction, which friction tilts), the normal force and the total force. Forces from anything but
+contact patch, on the pressed skin), the contact normal (the skin's own normal there, from the
+fingertip capsule's axis towards the contact point, as a tactile fingertip of known shape reports
+it; not the force direction, which friction tilts), the normal force and the total force. Forces from anything but
 the object (table, another object) are reported apart, as is the force the object receives from
 hand bodies other than the fingertips (palm, finger links). Measurements are discrete state,
 refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give.
@@ -84,6 +85,32 @@ class _Kinds:
             body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry))
             if body is not None:
                 self.body_of_geometry[geometry] = int(body.index())
+        # Each fingertip skin's spine (the capsule's axis segment) in the fingertip frame F.
+        self.spine_F = []
+        for finger in fingers:
+            names = hand.FingerNames(finger)
+            body = plant.GetBodyByName(names.fingertip_body)
+            X_FB = plant.GetFrameByName(names.tip_frame).GetFixedPoseInBodyFrame().inverse()
+            geometry = plant.GetCollisionGeometriesForBody(body)
+            skin = next(g for g in geometry
+                        if inspector.GetName(g).endswith(names.fingertip_geometry))
+            capsule = inspector.GetShape(skin)
+            X_BG = inspector.GetPoseInFrame(skin)
+            half = 0.5 * capsule.length()
+            X_FG = X_FB.multiply(X_BG)
+            self.spine_F.append((X_FG.multiply([0.0, 0.0, -half]),
+                                 X_FG.multiply([0.0, 0.0, half])))
+
+
+def _skin_normal(X_WF: RigidTransform, spine_F, p_W: np.ndarray) -> np.ndarray:
+    """The fingertip skin's outward normal (world) at the contact point ``p_W``: from the nearest
+    point of the capsule's axis towards it, as a tactile fingertip of known shape reports it."""
+    a, b = (np.asarray(p, float) for p in spine_F)
+    p = X_WF.inverse().multiply(p_W)
+    u = b - a
+    t = float(np.clip(np.dot(p - a, u) / np.dot(u, u), 0.0, 1.0))
+    n = p - (a + t * u)
+    return X_WF.rotation().multiply(n / max(np.linalg.norm(n), 1e-300))
 
 
 def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: _Kinds,
@@ -130,12 +157,11 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
         F_M = np.asarray(info.F_Ac_W().translational())
         area = surface.total_area()
         n_into_M = np.zeros(3)
-        if {kind_m, kind_n} == {"tip", "object"}:
-            # Face normals point out of N and into M. (The per-face loop is the sensor's cost.)
-            vector_area = sum((surface.area(f) * surface.face_normal(f)
-                               for f in range(surface.num_faces())), np.zeros(3))
-            n_into_M = vector_area / max(np.linalg.norm(vector_area), 1e-300)
         centroid = np.asarray(surface.centroid())
+        if {kind_m, kind_n} == {"tip", "object"}:
+            finger = finger_m if kind_m == "tip" else finger_n
+            into_object = _skin_normal(X_WF[finger], kinds.spine_F[finger], centroid)
+            n_into_M = -into_object if kind_m == "tip" else into_object
         record(kind_m, finger_m, kind_n, F_M, n_into_M, centroid, area)
         record(kind_n, finger_n, kind_m, -F_M, -n_into_M, centroid, area)
         hydro_pairs.add((body_m, body_n))
