@@ -1,5 +1,6 @@
-"""The ``adagrasp`` command line: ``show`` a scene, list ``objects``, draw grasp-quality ``map``s,
-derive the ``compensation`` table.
+"""The ``adagrasp`` command line: run a ``grasp`` trial, write the ``diagram`` graph, ``show`` a
+scene, list ``objects``, print a ``plan``, draw grasp-quality ``map``s, derive the ``compensation``
+table.
 
 Bad input (unknown object or field, out-of-range pose error, unreadable scenario) prints one line
 ``adagrasp: error: ...`` and exits with code 2, writing no file.
@@ -36,14 +37,19 @@ def load_scene_config(path: str | Path) -> SceneConfig:
         raise UsageError(f"scenario file {str(path)!r}: {error}") from None
 
 
-def _scene_config(args: argparse.Namespace) -> SceneConfig:
-    config = load_scene_config(args.scenario) if args.scenario else SceneConfig()
+def _override_object_and_error(config, args: argparse.Namespace) -> None:
+    """Apply ``--object`` and the pose-error options given on the command line to ``config``."""
     if args.object is not None:
         config.object = args.object
     for name in ("dx_mm", "dy_mm", "dtheta_deg"):
         value = getattr(args, name)
         if value is not None:
             setattr(config.pose_error, name, value)
+
+
+def _scene_config(args: argparse.Namespace) -> SceneConfig:
+    config = load_scene_config(args.scenario) if args.scenario else SceneConfig()
+    _override_object_and_error(config, args)
     if args.time_step is not None:
         config.time_step = args.time_step
     config.validated()
@@ -178,9 +184,107 @@ def _cmd_compensation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_writable(option: str, path: Path) -> None:
+    """A UsageError unless ``path`` can be written as a file: its folder exists, it is no folder."""
+    if path.is_dir():
+        raise UsageError(f"{option}: {str(path)!r} is a folder; give a file name")
+    if not path.resolve().parent.is_dir():
+        raise UsageError(f"{option}: folder {str(path.resolve().parent)!r} does not exist")
+
+
+def _grasp_scenario(args: argparse.Namespace):
+    from adagrasp_drake.scenario import Scenario, load_scenario
+
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario()
+    _override_object_and_error(scenario, args)
+    if args.strategy is not None:
+        scenario.strategy = args.strategy
+    if args.seed is not None:
+        scenario.seed = args.seed
+    return scenario.validate()
+
+
+def _summary(result) -> str:
+    e, t = result.estimated_error, result.true_error
+    lines = [f"{result.object}, {result.strategy}: "
+             + ("SUCCESS" if result.success else f"FAILED ({result.failure_reason})"),
+             f"  true error      dx {t['dx_mm']:+.1f} mm, dy {t['dy_mm']:+.1f} mm, "
+             f"dtheta {t['dtheta_deg']:+.1f} deg"]
+    if e is not None:
+        fmt = lambda v, unit: "n/a" if v is None else f"{v:+.1f} {unit}"  # noqa: E731
+        lines.append(f"  estimated error dx {fmt(e['dx_mm'], 'mm')}, dy {fmt(e['dy_mm'], 'mm')}, "
+                     f"dtheta {fmt(e['dtheta_deg'], 'deg')}")
+    dq = "n/a" if result.final_dq is None else f"{result.final_dq:+.4f}"
+    lines += [f"  compensation {result.compensation}; lift {result.object_lift_mm:.1f} mm; "
+              f"final dQ {dq}; fingers {', '.join(result.fingers_in_contact) or 'none'}",
+              f"  pre-grasp pushed the object {result.pregrasp_object_shift_mm:.2f} mm; palm "
+              f"contact {'yes' if result.palm_contact else 'no'}",
+              "  phases " + ", ".join(f"{p['name']} {p['start']:.2f}-{p['end']:.2f}"
+                                      for p in result.phases),
+              f"  simulated {result.sim_time_s:.2f} s in {result.wall_time_s:.1f} s "
+              f"(real-time factor {result.real_time_factor:.2f})"]
+    return "\n".join(lines)
+
+
+def _cmd_grasp(args: argparse.Namespace) -> int:
+    from adagrasp_drake.trial import run_trial
+    from adagrasp_drake.visualization import start_meshcat
+
+    scenario = _grasp_scenario(args)
+    for option in ("html", "plot"):
+        path = getattr(args, option)
+        if path is not None:
+            _check_writable(f"--{option}", Path(path))
+    meshcat = None
+    if args.meshcat or args.html:
+        meshcat = start_meshcat(args.port)
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr, flush=True)
+    result, log = run_trial(scenario, meshcat=meshcat, html=args.html, realtime=args.meshcat)
+    if args.plot:
+        from adagrasp_drake.plotting import write_trial_plot
+
+        write_trial_plot(log, args.plot, title=f"{result.object}, {result.strategy}")
+    print(json.dumps(result.to_json(), indent=2) if args.json else _summary(result))
+    return 0
+
+
+def _cmd_diagram(args: argparse.Namespace) -> int:
+    from adagrasp_drake.diagram import write_graph
+
+    out = Path(args.out)
+    _check_writable("--out", out)
+    write_graph(out)
+    print(f"wrote {out}")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="adagrasp", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
+
+    trial = commands.add_parser("grasp", help="simulate one grasp trial and judge it")
+    trial.add_argument("scenario", nargs="?",
+                       help="a Scenario YAML file (see diagrams/grasp_*.yaml)")
+    trial.add_argument("--object", help="object name (see `adagrasp objects`)")
+    trial.add_argument("--strategy", help="impedance, force_coordination or adaptive")
+    trial.add_argument("--dx-mm", dest="dx_mm", type=float, help="true pose error along x, mm")
+    trial.add_argument("--dy-mm", dest="dy_mm", type=float, help="true pose error along y, mm")
+    trial.add_argument("--dtheta-deg", dest="dtheta_deg", type=float,
+                       help="true pose error about the object's z axis, degrees")
+    trial.add_argument("--seed", type=int, help="seed of the sensor noise")
+    trial.add_argument("--html", help="write a self-contained Meshcat replay here")
+    trial.add_argument("--plot", help="write the fingertip/force/state-function figure (PNG)")
+    trial.add_argument("--meshcat", action="store_true",
+                       help="live view on localhost (prints the URL), paced at real time")
+    trial.add_argument("--port", type=int, help="Meshcat port (default: first free from 7000)")
+    trial.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    trial.set_defaults(run=_cmd_grasp)
+
+    graph = commands.add_parser("diagram", help="write the grasp diagram's system graph (DOT)")
+    graph.add_argument("--out", default=str(Path("diagrams") / "grasp_diagram.dot"),
+                       help="file to write (default diagrams/grasp_diagram.dot)")
+    graph.set_defaults(run=_cmd_diagram)
 
     show = commands.add_parser("show", help="simulate the open hand over an object")
     show.add_argument("--scenario", help="a SceneConfig YAML file (see diagrams/)")

@@ -1,0 +1,1287 @@
+"""GraspSupervisor: every transition and timeout of the pure FSM ``advance``, and the LeafSystem.
+
+The grasp actions are a fake (no plant, no IK): lines are sentinels with a start and an end
+fingertip point, each finger has a fixed open-hand fingertip point (where ``retract`` goes, away
+from every line), commands record their mode, arm motions are fixed waypoints. Times are chosen
+well clear of every threshold so that floating-point rounding never decides a test.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+
+from adagrasp_drake import hand
+from adagrasp_drake.arm_ik import ArmIKError
+from adagrasp_drake.compensation import decide, rule_for
+from adagrasp_drake.estimation import PoseErrorEstimate
+from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.pose import PoseError
+from adagrasp_drake.scenario import SequenceOptions
+from adagrasp_drake.systems.finger_controller import HandCommand
+from adagrasp_drake.systems.pose_estimator import COMPONENTS
+from adagrasp_drake.systems.supervisor import (
+    ARRIVED, DROP_TIME, PHASES, SHAKE_SPEED, GraspSupervisor, Measurements, Strategy, advance,
+    initial_memory)
+
+SPHERE = rule_for("sphere_d72")  # rotating
+BLOCK = rule_for("block_31x62x100")  # not rotating
+OPTIONS = SequenceOptions()
+
+
+# ----------------------------------------------------------------------------- the fake actions
+
+@dataclass(frozen=True)
+class Line:
+    """A sentinel approach line: its start and end fingertip points (finger base frame, m)."""
+
+    name: str
+    start: tuple
+    end: tuple
+
+
+PLANNED = (Line("thumb0", (0.01, 0.00, 0.05), (0.03, 0.00, 0.05)),
+           Line("index0", (0.02, 0.01, 0.06), (0.04, 0.01, 0.06)),
+           Line("middle0", (0.02, -0.01, 0.06), (0.04, -0.01, 0.06)))
+REPLANNED = (Line("thumb1", (0.015, 0.002, 0.05), (0.035, 0.002, 0.05)),
+             Line("index1", (0.025, 0.012, 0.06), (0.045, 0.012, 0.06)),
+             Line("middle1", (0.025, -0.008, 0.06), (0.045, -0.008, 0.06)))
+
+
+PROBE = ("ring", Line("probe", (0.03, 0.02, 0.04), (0.03, 0.03, 0.04)))
+
+OPEN = {"thumb": (-0.01, 0.00, 0.09), "index": (0.00, 0.01, 0.10), "middle": (0.00, -0.01, 0.10),
+        "ring": (0.00, -0.03, 0.09), "little": (0.00, -0.05, 0.08)}
+"""Each finger's fingertip in the open hand (base frame, m): like the real one, it depends on the
+finger only, not on its line, and is far from every line's start and end."""
+
+
+class Command(HandCommand):
+    """A HandCommand that remembers how it was asked for."""
+
+    def __init__(self, mode, lines, grasp, probe):
+        super().__init__()
+        self.mode, self.lines, self.grasp, self.probe = mode, tuple(lines), grasp, probe
+
+
+@dataclass
+class Motion:
+    waypoints: np.ndarray
+    X_WP: RigidTransform
+    duration: float
+
+
+class FakeActions:
+    """What the supervisor calls on GraspActions, recording the calls."""
+
+    fingers = ("thumb", "index", "middle")
+
+    def __init__(self, *, rotating=True, planned=PLANNED, replanned=REPLANNED, ik_fails=False,
+                 probe=None):
+        self.obj = SimpleNamespace(rotating=rotating)
+        self.probe = probe
+        self.planned_lines = tuple(planned)
+        self.replanned = tuple(replanned)
+        self.ik_fails = ik_fails
+        self.moves = []
+        self.shakes = []
+        self.residuals = []
+        self.palm_errors = []
+        self.holds = []
+
+    def command(self, mode, lines, *, grasp=False, probe=""):
+        return Command(mode, lines, grasp, probe)
+
+    def _entries(self, lines, probe):
+        entries = list(zip(self.fingers, lines))
+        if probe and self.probe is not None:
+            entries.append(self.probe)
+        return [(f, l) for f, l in entries if l is not None]
+
+    def line_start_tips(self, lines, probe=False):
+        return {f: np.array(l.start) for f, l in self._entries(lines, probe)}
+
+    def line_end_tips(self, lines, probe=False):
+        return {f: np.array(l.end) for f, l in self._entries(lines, probe)}
+
+    def open_tips(self, lines, probe=False):
+        return {f: np.array(OPEN[f]) for f, _ in self._entries(lines, probe)}
+
+    def compensated_lines(self, residual):
+        self.residuals.append(residual)
+        moved = tuple(f for f, l in zip(self.fingers, self.replanned) if l is not None)
+        return self.replanned, moved
+
+    def palm_pose(self, pose_error):
+        self.palm_errors.append(pose_error)
+        return RigidTransform([0.5 + pose_error.dx, pose_error.dy, 0.3])
+
+    def move(self, q_arm, X_WP, speed):
+        if self.ik_fails:
+            raise ArmIKError("no arm configuration reaches the palm pose")
+        self.moves.append((np.array(q_arm), X_WP, speed))
+        return Motion(np.tile(np.asarray(q_arm) + 0.1, (3, 1)), X_WP, 2.0)
+
+    def hold(self, q_arm):
+        self.holds.append(np.array(q_arm))
+        return Motion(np.asarray(q_arm, float).reshape(1, -1), X_STOPPED, 0.0)
+
+    def shake(self, q_arm, X_WP, amplitude, speed):
+        self.shakes.append((np.array(q_arm), X_WP, amplitude, speed))
+        return Motion(np.tile(np.asarray(q_arm) - 0.1, (5, 1)), X_WP, 1.5)
+
+
+Q_START = np.linspace(-0.3, 0.3, 7)
+X_PREGRASP = RigidTransform([0.5, 0.0, 0.3])
+X_STOPPED = RigidTransform([0.5, 0.0, 0.32])
+APPROACH = Motion(np.vstack([Q_START, Q_START + 0.2]), X_PREGRASP, 3.0)
+
+
+# ----------------------------------------------------------------------------- inputs
+
+def states(**by_finger) -> np.ndarray:
+    """State functions, FREE unless given by finger name."""
+    s = np.full(len(hand.FINGERS), float(FREE))
+    for f, v in by_finger.items():
+        s[hand.FINGERS.index(f)] = v
+    return s
+
+
+def contacts(*fingers) -> np.ndarray:
+    return np.array([1.0 if f in fingers else 0.0 for f in hand.FINGERS])
+
+
+def tips(targets: dict, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """p_BC_commanded with the given fingers at their targets (+ offset), the others at 0."""
+    p = np.zeros((len(hand.FINGERS), 3))
+    for f, target in targets.items():
+        p[hand.FINGERS.index(f)] = np.asarray(target) + offset
+    return p.ravel()
+
+
+def estimate(dx=0.0, dy=0.0, dtheta=0.0, *, valid=True, reason="") -> PoseErrorEstimate:
+    return PoseErrorEstimate(dx, dy, dtheta, 1e-4, (0, 1, 2), (), valid, reason)
+
+
+ALL_CONTACT = states(thumb=CONTACT, index=CONTACT, middle=CONTACT)
+ALL_GRASP = states(thumb=GRASP, index=GRASP, middle=GRASP)
+HOLDING = contacts("thumb", "index", "middle")
+
+
+class Run:
+    """One supervisor run with the fake actions: ``step`` advances the memory."""
+
+    def __init__(self, strategy="adaptive", *, rotating=True, options=OPTIONS, rule=None,
+                 actions=None):
+        self.actions = actions or FakeActions(rotating=rotating)
+        self.strategy = Strategy.named(strategy)
+        self.options = options
+        self.rule = rule or (SPHERE if self.actions.obj.rotating else BLOCK)
+        self.memory = initial_memory(self.actions, Q_START, APPROACH)
+
+    def measure(self, t, *, arm_goal_id=0, arm_done=False, arm_v=None, s=None, p=None,
+                contact=None, served=0, est=None) -> Measurements:
+        return Measurements(
+            t=t, arm_q=Q_START.copy(), arm_v=np.zeros(7) if arm_v is None else np.asarray(arm_v),
+            arm_goal_id=arm_goal_id, arm_done=arm_done,
+            state_function=states() if s is None else s,
+            p_BC_commanded=np.zeros(15) if p is None else p,
+            in_contact=contacts() if contact is None else contact,
+            served_request=served, estimate=est)
+
+    def step(self, t, **inputs):
+        self.memory = advance(self.memory, self.measure(t, **inputs), self.actions,
+                              self.strategy, self.options, self.rule)
+        return self.memory
+
+    def arm_settled(self) -> dict:
+        """Inputs of an arm that has served the last goal and rests."""
+        return dict(arm_goal_id=self.memory.arm_goal.goal_id, arm_done=True)
+
+    def at_starts(self, lines=None, probe=None) -> np.ndarray:
+        probe = self.memory.probing if probe is None else probe
+        return tips(self.actions.line_start_tips(self.memory.lines if lines is None else lines,
+                                                 probe))
+
+    def at_ends(self) -> np.ndarray:
+        return tips(self.actions.line_end_tips(self.memory.lines, self.memory.probing))
+
+    def at_open(self, lines=None, probe=None, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """The commanded fingers of ``lines`` (default: the memory's; the probe finger too when
+        ``probe``, default: the memory's ``probing``) at their open-hand tips (+ offset)."""
+        probe = self.memory.probing if probe is None else probe
+        return tips(self.actions.open_tips(self.memory.lines if lines is None else lines, probe),
+                    offset)
+
+    # --- reaching a phase through the real transitions
+
+    def to_pregrasp(self, t=1.0):
+        self.step(t, **self.arm_settled())
+        assert self.memory.phase == "pregrasp"
+        return self.memory
+
+    def settle(self, t0, s=ALL_CONTACT, **inputs):
+        """The given states from t0 on, long enough to settle."""
+        self.step(t0, s=s, **inputs)
+        return self.step(t0 + self.options.settle_s + 0.05, s=s, **inputs)
+
+    def to_estimate(self, t0=2.0):
+        self.to_pregrasp()
+        self.settle(t0)
+        assert self.memory.phase == "estimate"
+        return self.memory
+
+    def answer(self, t, est):
+        """The estimator has served the current request with ``est``."""
+        return self.step(t, served=self.memory.request[0], est=est)
+
+    def to_grasp(self, t0=2.0):
+        if self.strategy.adaptive:
+            self.to_estimate(t0)
+            self.answer(t0 + 0.3, estimate())
+        else:
+            self.to_pregrasp()
+            self.settle(t0)
+        assert self.memory.phase == "grasp"
+        return self.memory
+
+    def to_lift(self, t0=2.0):
+        self.to_grasp(t0)
+        self.step(self.memory.phase_start + self.options.grasp_settle_s + 0.05, s=ALL_GRASP,
+                  contact=HOLDING)
+        assert self.memory.phase == "lift"
+        return self.memory
+
+    def to_hold(self, t0=2.0):
+        self.to_lift(t0)
+        self.step(self.memory.phase_start + 1.0, contact=HOLDING, **self.arm_settled())
+        assert self.memory.phase == "hold"
+        return self.memory
+
+    def to_shake(self, t0=2.0):
+        self.to_hold(t0)
+        self.step(self.memory.phase_start + self.options.hold_s + 0.05, contact=HOLDING,
+                  **self.arm_settled())
+        assert self.memory.phase == "shake"
+        return self.memory
+
+
+def action_of(rule, error: PoseError, rotating: bool) -> str:
+    return decide(rule, error, rotating=rotating).action
+
+
+# The errors behind the three decisions, checked against the real rules.
+SPHERE_NONE = estimate(0.0, 0.0)
+SPHERE_FINGERS = estimate(0.020, 0.0)
+SPHERE_ARM = estimate(0.045, 0.0)
+BLOCK_NONE = estimate(0.0, 0.0, 0.0)
+BLOCK_FINGERS = estimate(0.0, 0.010, 0.0)
+BLOCK_ARM = estimate(0.0, 0.0, math.radians(30.0))
+
+
+def test_chosen_errors_hit_each_of_the_three_actions():
+    assert action_of(SPHERE, SPHERE_NONE.as_pose_error(), True) == "none"
+    assert action_of(SPHERE, SPHERE_FINGERS.as_pose_error(), True) == "fingers"
+    assert action_of(SPHERE, SPHERE_ARM.as_pose_error(), True) == "arm"
+    assert action_of(BLOCK, BLOCK_NONE.as_pose_error(), False) == "none"
+    assert action_of(BLOCK, BLOCK_FINGERS.as_pose_error(), False) == "fingers"
+    assert action_of(BLOCK, BLOCK_ARM.as_pose_error(), False) == "arm"
+
+
+# ----------------------------------------------------------------------------- initial memory
+
+def test_initial_memory_requests_the_approach_motion_with_the_planned_lines():
+    run = Run()
+    m = run.memory
+    assert m.phase == "approach" and m.phase_start == 0.0 and not m.done
+    assert m.arm_goal.goal_id == 1
+    np.testing.assert_array_equal(m.arm_goal.waypoints, APPROACH.waypoints)
+    assert m.arm_goal.min_duration == APPROACH.duration
+    assert m.lines == PLANNED
+    assert m.X_WP is X_PREGRASP
+    assert m.request == (0, 0, 0.0, 0.0, 0.0)
+    assert m.log == ()
+
+
+def test_strategy_named_rejects_unknown_names():
+    assert Strategy.named("adaptive") == Strategy(coordinated=True, adaptive=True)
+    assert Strategy.named("force_coordination") == Strategy(coordinated=True, adaptive=False)
+    assert Strategy.named("impedance") == Strategy(coordinated=False, adaptive=False)
+    with pytest.raises(ValueError, match="strategy must be one of"):
+        Strategy.named("greedy")
+
+
+# ----------------------------------------------------------------------------- approach
+
+def test_approach_enters_pregrasp_when_the_requested_goal_is_served_done_and_at_rest():
+    run = Run()
+    m = run.step(1.0, arm_goal_id=1, arm_done=True, arm_v=np.full(7, 0.01))
+    assert m.phase == "pregrasp" and m.phase_start == 1.0
+    assert m.hand_command.mode == "reach" and m.hand_command.lines == PLANNED
+    assert m.hand_command.probe == "" and not m.probing
+    assert m.log == (("approach", 0.0, 1.0),)
+
+
+def test_approach_waits_while_the_arm_motion_is_not_done():
+    run = Run()
+    assert run.step(1.0, arm_goal_id=1, arm_done=False).phase == "approach"
+
+
+def test_approach_ignores_done_flag_of_an_older_goal():
+    run = Run()
+    assert run.step(1.0, arm_goal_id=0, arm_done=True).phase == "approach"
+
+
+def test_approach_waits_until_the_arm_is_at_rest():
+    run = Run()
+    v = np.zeros(7)
+    v[4] = -0.05
+    assert run.step(1.0, arm_goal_id=1, arm_done=True, arm_v=v).phase == "approach"
+    v[4] = -0.019
+    assert run.step(1.1, arm_goal_id=1, arm_done=True, arm_v=v).phase == "pregrasp"
+
+
+def test_approach_timeout_fails_with_approach_timeout():
+    run = Run()
+    limit = OPTIONS.approach_timeout_s
+    assert run.step(limit - 0.01).phase == "approach"
+    m = run.step(limit + 0.01)
+    assert m.phase == "failed" and m.outcome == "approach_timeout" and m.done
+
+
+def test_touch_during_approach_stops_the_arm_where_it_is():
+    run = Run()
+    m = run.step(0.8, contact=contacts("index"))
+    assert m.phase == "approach" and m.stopped and m.phase_start == 0.0
+    (q,), = [run.actions.holds]
+    np.testing.assert_array_equal(q, Q_START)
+    assert m.arm_goal.goal_id == 2
+    np.testing.assert_array_equal(m.arm_goal.waypoints, Q_START.reshape(1, -1))
+    assert m.X_WP is X_STOPPED
+    assert "index touched the object during the approach at t = 0.80 s" in m.notes[-1]
+    assert m.log == ()
+
+
+def test_touch_during_approach_stops_the_arm_only_once():
+    run = Run()
+    run.step(0.8, contact=contacts("index"))
+    m = run.step(0.9, contact=contacts("index", "thumb"))
+    assert len(run.actions.holds) == 1 and m.arm_goal.goal_id == 2 and len(m.notes) == 1
+
+
+def test_stopped_approach_waits_for_the_stop_goal_then_pregrasps():
+    run = Run()
+    run.step(0.8, contact=contacts("index"))
+    assert run.step(0.9, contact=contacts("index"), arm_goal_id=1,
+                    arm_done=True).phase == "approach"  # the approach goal: superseded
+    m = run.step(1.0, contact=contacts("index"), arm_goal_id=2, arm_done=True)
+    assert m.phase == "pregrasp" and m.hand_command.mode == "reach"
+
+
+def test_approach_enters_pregrasp_probing_for_adaptive_with_a_probe_finger():
+    run = Run("adaptive", actions=FakeActions(rotating=False, probe=PROBE))
+    m = run.to_pregrasp()
+    assert m.probing and m.hand_command.probe == "reach"
+    assert m.hand_command.lines == PLANNED
+
+
+@pytest.mark.parametrize("strategy", ["force_coordination", "impedance"])
+def test_approach_enters_pregrasp_without_probe_for_non_adaptive(strategy):
+    run = Run(strategy, actions=FakeActions(rotating=False, probe=PROBE))
+    m = run.to_pregrasp()
+    assert not m.probing and m.hand_command.probe == ""
+
+
+# ----------------------------------------------------------------------------- pregrasp
+
+def test_pregrasp_waits_while_a_planned_finger_is_still_free():
+    run = Run()
+    run.to_pregrasp()
+    s = states(thumb=CONTACT, index=CONTACT, middle=FREE)
+    run.step(2.0, s=s)
+    assert run.step(4.0, s=s).phase == "pregrasp"
+
+
+def test_pregrasp_completes_only_after_states_unchanged_for_settle_s():
+    run = Run("force_coordination")
+    run.to_pregrasp()
+    settle = OPTIONS.settle_s
+    s1 = states(thumb=CONTACT, index=MISSED, middle=CONTACT)
+    run.step(2.0, s=s1)
+    assert run.step(2.0 + 0.5 * settle, s=s1).phase == "pregrasp"
+    s2 = states(thumb=CONTACT, index=CONTACT, middle=CONTACT)  # index changed: timer restarts
+    run.step(2.0 + settle + 0.02, s=s2)
+    assert run.step(2.0 + settle + 0.04, s=s2).phase == "pregrasp"
+    m = run.step(2.0 + 2 * settle + 0.05, s=s2)
+    assert m.phase == "grasp"
+
+
+def test_pregrasp_ignores_unplanned_fingers():
+    actions = FakeActions(planned=(PLANNED[0], PLANNED[1], None))
+    run = Run("force_coordination", actions=actions)
+    run.to_pregrasp()
+    # middle (no line), ring, little (not grasp fingers) stay FREE
+    m = run.settle(2.0, s=states(thumb=CONTACT, index=MISSED))
+    assert m.phase == "grasp"
+
+
+def test_pregrasp_adaptive_rotating_requests_all_components_with_a_new_id():
+    run = Run("adaptive", rotating=True)
+    run.to_pregrasp()
+    m = run.settle(2.0)
+    assert m.phase == "estimate"
+    assert m.request == (1, COMPONENTS.index("all"), 0.0, 0.0, 0.0)
+    assert COMPONENTS.index("all") == 0
+
+
+def test_pregrasp_adaptive_non_rotating_first_requests_the_angle():
+    run = Run("adaptive", rotating=False)
+    run.to_pregrasp()
+    m = run.settle(2.0)
+    assert m.phase == "estimate"
+    assert m.request == (1, COMPONENTS.index("angle"), 0.0, 0.0, 0.0)
+    assert COMPONENTS.index("angle") == 1
+
+
+def test_pregrasp_adaptive_non_rotating_after_arm_move_requests_position_with_compensation():
+    run = Run("adaptive", rotating=False)
+    run.to_estimate(2.0)
+    run.answer(2.3, BLOCK_ARM)
+    assert run.memory.phase == "retract"
+    run.step(2.5, p=run.at_open())
+    assert run.memory.phase == "arm_compensation"
+    run.step(4.0, **run.arm_settled())
+    assert run.memory.phase == "pregrasp"
+    m = run.settle(4.5)
+    assert m.phase == "estimate"
+    assert m.request == (2, COMPONENTS.index("position"), 0.0, 0.0, BLOCK_ARM.dtheta)
+    assert COMPONENTS.index("position") == 2
+
+
+def test_pregrasp_force_coordination_goes_straight_to_grasp():
+    run = Run("force_coordination")
+    run.to_pregrasp()
+    m = run.settle(2.0)
+    assert m.phase == "grasp"
+    assert m.hand_command.mode == "grasp" and m.hand_command.grasp is True
+    assert m.hand_command.lines == PLANNED
+    assert m.request[0] == 0  # no estimate asked for
+
+
+def test_pregrasp_all_missed_fails_with_no_contact():
+    run = Run("force_coordination")
+    run.to_pregrasp()
+    m = run.settle(2.0, s=states(thumb=MISSED, index=MISSED, middle=MISSED))
+    assert m.phase == "failed" and m.outcome == "no_contact"
+
+
+def test_pregrasp_timeout_without_contact_fails_with_no_contact():
+    run = Run("adaptive")
+    run.to_pregrasp(1.0)
+    limit = 1.0 + OPTIONS.pregrasp_timeout_s
+    assert run.step(limit - 0.01).phase == "pregrasp"
+    m = run.step(limit + 0.01)
+    assert m.phase == "failed" and m.outcome == "no_contact"
+    assert "(timeout)" in m.notes[-1]
+
+
+def test_pregrasp_timeout_with_some_contact_goes_on_with_a_note():
+    run = Run("force_coordination")
+    run.to_pregrasp(1.0)
+    m = run.step(1.0 + OPTIONS.pregrasp_timeout_s + 0.01, s=states(thumb=CONTACT))
+    assert m.phase == "grasp"
+    assert "pregrasp timed out" in m.notes
+
+
+def test_impedance_pregrasp_ends_when_commanded_tips_reach_line_ends():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    # state functions are irrelevant under impedance; the starts are not the ends
+    run.step(2.0, s=ALL_CONTACT, p=run.at_starts())
+    assert run.step(2.5, s=ALL_CONTACT, p=run.at_starts()).phase == "pregrasp"
+    run.step(3.0, p=run.at_ends())
+    assert run.step(3.0 + 0.5 * OPTIONS.settle_s, p=run.at_ends()).phase == "pregrasp"
+    m = run.step(3.0 + OPTIONS.settle_s + 0.05, p=run.at_ends())
+    assert m.phase == "grasp" and m.hand_command.mode == "grasp" and m.hand_command.grasp
+
+
+def test_impedance_pregrasp_timeout_goes_to_grasp_even_without_contact():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    m = run.step(1.0 + OPTIONS.pregrasp_timeout_s + 0.01)
+    assert m.phase == "grasp" and "pregrasp timed out" in m.notes
+
+
+# ----------------------------------------------------------------------------- estimate
+
+def test_estimate_waits_until_the_request_is_served():
+    run = Run()
+    run.to_estimate()
+    assert run.memory.request[0] == 1
+    m = run.step(2.2, served=0, est=SPHERE_ARM)  # an older answer
+    assert m.phase == "estimate"
+
+
+def test_estimate_none_grasps():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase == "grasp"
+    assert m.decisions == ("none",) and m.estimates == (SPHERE_NONE,)
+    assert m.hand_command.mode == "grasp" and m.hand_command.grasp
+    assert m.compensations == ()
+
+
+def test_estimate_fingers_takes_the_replanned_lines_at_once_and_retracts_on_the_old_ones():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_FINGERS)
+    assert m.phase == "retract" and m.next_phase == "finger_compensation"
+    assert m.lines == REPLANNED and not m.probing
+    assert not hasattr(m, "pending_lines")
+    assert m.hand_command.mode == "retract" and m.hand_command.lines == PLANNED
+    assert m.hand_command.probe == ""
+    assert m.decisions == ("fingers",) and m.compensations == ("finger",)
+    assert run.actions.residuals == [SPHERE_FINGERS.as_pose_error()]
+    assert m.arm_moves == 0 and run.actions.moves == []
+
+
+def test_finger_compensation_retracts_to_the_open_hand_then_reaches_on_the_replanned_lines():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_FINGERS)
+    # neither at the lines' ends, nor at the old or the new starts is the hand open
+    for t, p in [(2.4, tips(run.actions.line_end_tips(PLANNED))), (2.5, run.at_starts(PLANNED)),
+                 (2.6, run.at_starts(REPLANNED))]:
+        m = run.step(t, p=p)
+        assert m.phase == "retract" and m.phase_start == 2.3
+        assert m.hand_command.mode == "retract" and m.hand_command.lines == PLANNED
+    m = run.step(2.7, p=run.at_open())
+    assert m.phase == "finger_compensation" and m.phase_start == 2.7
+    assert m.log[-1] == ("retract", 2.3, 2.7)
+    assert m.hand_command.mode == "reach" and m.hand_command.lines == REPLANNED
+    assert m.lines == REPLANNED
+    m = run.settle(3.0)
+    assert m.phase == "grasp"  # no second estimate after a finger compensation
+    assert m.hand_command.lines == REPLANNED and m.request[0] == 1
+
+
+def test_finger_compensation_timeout_without_contact_fails_with_no_contact():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_FINGERS)
+    run.step(2.7, p=run.at_open())
+    assert run.memory.phase == "finger_compensation"
+    assert run.step(2.7 + OPTIONS.pregrasp_timeout_s - 0.01).phase == "finger_compensation"
+    m = run.step(2.7 + OPTIONS.pregrasp_timeout_s + 0.01)
+    assert m.phase == "failed" and m.outcome == "no_contact"
+
+
+def test_finger_compensation_with_fewer_than_two_reachable_lines_fails():
+    actions = FakeActions(replanned=(REPLANNED[0], None, None))
+    run = Run(actions=actions)
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_FINGERS)
+    assert m.phase == "failed" and m.outcome == "no_reachable_targets"
+
+
+def test_finger_compensation_leaves_a_finger_without_a_replanned_line_out_of_reach_and_grasp():
+    replanned = (REPLANNED[0], REPLANNED[1], None)
+    run = Run(actions=FakeActions(replanned=replanned))
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_FINGERS)
+    assert m.phase == "retract" and m.lines == replanned
+    assert m.hand_command.lines == PLANNED  # middle retracts with the others
+    m = run.step(2.7, p=run.at_open(PLANNED))
+    assert m.phase == "finger_compensation" and m.hand_command.lines == replanned
+    m = run.settle(3.0, s=states(thumb=CONTACT, index=CONTACT))  # middle not waited for
+    assert m.phase == "grasp" and m.hand_command.lines == replanned
+
+
+def test_finger_compensation_retract_waits_for_a_finger_that_lost_its_line():
+    run = Run(actions=FakeActions(replanned=(REPLANNED[0], REPLANNED[1], None)))
+    run.to_estimate()
+    run.answer(2.3, SPHERE_FINGERS)
+    middle_away = run.at_open(PLANNED).reshape(-1, 3)
+    middle_away[hand.FINGERS.index("middle")] = PLANNED[2].end  # still at its old contact
+    assert run.step(2.5, p=middle_away.ravel()).phase == "retract"
+    assert run.step(2.7, p=run.at_open(PLANNED)).phase == "finger_compensation"
+
+
+def test_estimate_arm_retracts_then_moves_the_palm_with_the_estimate():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_ARM)
+    assert m.phase == "retract" and m.next_phase == "arm_compensation"
+    assert m.compensated == SPHERE_ARM.as_pose_error()
+    assert m.arm_moves == 1 and m.compensations == ("arm",) and m.decisions == ("arm",)
+    assert m.hand_command.mode == "retract" and m.hand_command.lines == PLANNED
+    assert m.lines == PLANNED  # the arm moves, the lines stay
+    assert run.step(2.4, p=run.at_starts()).phase == "retract"  # the starts are not open
+    m = run.step(2.5, p=run.at_open())
+    assert m.phase == "arm_compensation"
+    assert run.actions.palm_errors == [SPHERE_ARM.as_pose_error()]
+    (q, X_WP, speed), = run.actions.moves
+    np.testing.assert_array_equal(q, Q_START)
+    np.testing.assert_allclose(X_WP.translation(), [0.5 + SPHERE_ARM.dx, 0.0, 0.3])
+    assert speed == pytest.approx(OPTIONS.palm_speed_mm_s / 1000.0)
+    assert m.arm_goal.goal_id == 2 and m.arm_goal.min_duration == 2.0
+    assert m.X_WP is X_WP
+
+
+def test_arm_compensation_enters_pregrasp_once_the_new_goal_settles():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    assert run.step(3.0, arm_goal_id=1, arm_done=True).phase == "arm_compensation"
+    assert run.step(3.5, arm_goal_id=2, arm_done=True,
+                    arm_v=np.full(7, 0.1)).phase == "arm_compensation"
+    m = run.step(4.0, arm_goal_id=2, arm_done=True)
+    assert m.phase == "pregrasp"
+    assert m.hand_command.mode == "reach" and m.hand_command.lines == PLANNED
+    m = run.settle(4.5)
+    assert m.phase == "estimate"
+    assert m.request == (2, COMPONENTS.index("all"), SPHERE_ARM.dx, 0.0, 0.0)
+
+
+def test_second_estimate_is_judged_on_what_is_left_after_the_arm_move():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    run.settle(4.5)
+    second = estimate(SPHERE_ARM.dx + 0.002, 0.0)
+    assert action_of(SPHERE, second.as_pose_error(), True) == "arm"  # as a total: arm again
+    residual = second.as_pose_error().relative_to(SPHERE_ARM.as_pose_error())
+    assert action_of(SPHERE, residual, True) == "none"
+    m = run.answer(5.0, second)
+    assert m.phase == "grasp" and m.decisions == ("arm", "none")
+    assert m.estimates == (SPHERE_ARM, second)
+
+
+def test_second_arm_move_compensates_the_new_total_estimate():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    run.settle(4.5)
+    second = estimate(2 * SPHERE_ARM.dx, 0.0)
+    residual = second.as_pose_error().relative_to(SPHERE_ARM.as_pose_error())
+    assert action_of(SPHERE, residual, True) == "arm"
+    m = run.answer(5.0, second)
+    assert m.phase == "retract" and m.next_phase == "arm_compensation"
+    assert m.compensated == second.as_pose_error() and m.arm_moves == 2
+    m = run.step(5.2, p=run.at_open())
+    assert m.phase == "arm_compensation" and m.arm_goal.goal_id == 3
+    assert run.actions.palm_errors[-1] == second.as_pose_error()
+    m = run.step(7.0, **run.arm_settled())
+    m = run.settle(7.5)
+    assert m.request == (3, COMPONENTS.index("all"), second.dx, 0.0, 0.0)
+
+
+def test_arm_compensations_used_up_the_fingers_compensate():
+    run = Run(options=replace(OPTIONS, max_arm_compensations=1))
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    run.settle(4.5)
+    second = estimate(2 * SPHERE_ARM.dx, 0.0)
+    residual = second.as_pose_error().relative_to(SPHERE_ARM.as_pose_error())
+    assert action_of(SPHERE, residual, True) == "arm"
+    m = run.answer(5.0, second)
+    assert m.phase == "retract" and m.next_phase == "finger_compensation"
+    assert m.arm_moves == 1 and m.decisions == ("arm", "fingers")
+    assert m.compensations == ("arm", "finger")
+    assert m.lines == REPLANNED and m.hand_command.lines == PLANNED
+    assert m.hand_command.mode == "retract"
+    assert "arm compensations used up: the fingers compensate" in m.notes
+    assert run.actions.residuals == [residual]
+
+
+def test_zero_arm_compensations_allowed_turns_the_first_arm_decision_into_fingers():
+    run = Run(options=replace(OPTIONS, max_arm_compensations=0))
+    run.to_estimate()
+    m = run.answer(2.3, SPHERE_ARM)
+    assert m.phase == "retract" and m.next_phase == "finger_compensation"
+    assert m.arm_moves == 0 and m.compensated == PoseError()
+
+
+def test_block_fingers_and_none_decisions():
+    run = Run(rotating=False)
+    run.to_estimate()
+    assert run.answer(2.3, BLOCK_FINGERS).next_phase == "finger_compensation"
+    run = Run(rotating=False)
+    run.to_estimate()
+    assert run.answer(2.3, BLOCK_NONE).phase == "grasp"
+
+
+def test_invalid_estimate_grasps_as_is_with_a_note():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, estimate(valid=False, reason="too few contacts"))
+    assert m.phase == "grasp" and m.decisions == ("none",)
+    assert m.estimates == ()
+    assert any("estimate refused: too few contacts" in n for n in m.notes)
+    assert m.hand_command.mode == "grasp" and m.hand_command.grasp
+
+
+def test_served_request_without_estimate_grasps_as_is():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, None)
+    assert m.phase == "grasp" and any("no estimate" in n for n in m.notes)
+
+
+def test_estimate_timeout_grasps_as_is():
+    run = Run()
+    run.to_estimate()
+    start = run.memory.phase_start
+    assert run.step(start + OPTIONS.estimate_timeout_s - 0.01).phase == "estimate"
+    m = run.step(start + OPTIONS.estimate_timeout_s + 0.01)
+    assert m.phase == "grasp" and "estimate timed out" in m.notes
+    assert m.hand_command.mode == "grasp" and m.hand_command.grasp
+    assert m.outcome is None
+
+
+# ----------------------------------------------------------------------------- retract and arm timeouts
+
+@pytest.mark.parametrize("decision, after", [(SPHERE_ARM, "arm_compensation"),
+                                             (SPHERE_FINGERS, "finger_compensation")])
+def test_retract_ends_when_every_commanded_tip_is_within_arrived_of_its_open_tip(decision, after):
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, decision)
+    assert run.step(2.4, p=run.at_open(offset=(0.0, 0.0, 2 * ARRIVED))).phase == "retract"
+    one_short = run.at_open().reshape(-1, 3)
+    one_short[hand.FINGERS.index("middle")] = run.at_starts().reshape(-1, 3)[
+        hand.FINGERS.index("middle")]
+    assert run.step(2.5, p=one_short.ravel()).phase == "retract"  # middle not back yet
+    m = run.step(2.6, p=run.at_open(offset=(0.0, 0.0, 0.5 * ARRIVED)))
+    assert m.phase == after and m.phase_start == 2.6
+
+
+def test_retract_timeout_fails_with_retract_timeout():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_FINGERS)
+    assert run.step(2.3 + OPTIONS.retract_timeout_s - 0.01).phase == "retract"
+    m = run.step(2.3 + OPTIONS.retract_timeout_s + 0.01)
+    assert m.phase == "failed" and m.outcome == "retract_timeout"
+
+
+def test_arm_compensation_timeout_fails_with_arm_compensation_timeout():
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    limit = 2.5 + OPTIONS.arm_compensation_timeout_s
+    assert run.step(limit - 0.01).phase == "arm_compensation"
+    m = run.step(limit + 0.01)
+    assert m.phase == "failed" and m.outcome == "arm_compensation_timeout"
+
+
+def test_unreachable_arm_compensation_fails_with_unreachable():
+    run = Run(actions=FakeActions(ik_fails=True))
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    m = run.step(2.5, p=run.at_open())
+    assert m.phase == "failed" and m.outcome == "unreachable"
+    assert m.notes[-1] == "no arm configuration reaches the palm pose"
+
+
+# ----------------------------------------------------------------------------- grasp
+
+def test_grasp_waits_grasp_settle_s_then_lifts_the_palm():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    assert run.step(start + 0.5 * OPTIONS.grasp_settle_s, s=ALL_GRASP).phase == "grasp"
+    m = run.step(start + OPTIONS.grasp_settle_s + 0.01, s=ALL_GRASP)
+    assert m.phase == "lift"
+    (q, X_WP, speed), = run.actions.moves
+    np.testing.assert_allclose(X_WP.translation(),
+                               X_PREGRASP.translation() + [0, 0, OPTIONS.lift_mm / 1000.0])
+    np.testing.assert_allclose(X_WP.rotation().matrix(), X_PREGRASP.rotation().matrix())
+    assert speed == pytest.approx(OPTIONS.palm_speed_mm_s / 1000.0)
+    assert m.arm_goal.goal_id == 2 and m.X_WP is X_WP
+
+
+def test_grasp_waits_for_every_planned_finger_until_the_timeout():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    two = states(thumb=GRASP, index=GRASP, middle=CONTACT)
+    assert run.step(start + OPTIONS.grasp_settle_s + 0.5, s=two).phase == "grasp"
+    assert run.step(start + OPTIONS.grasp_timeout_s - 0.01, s=two).phase == "grasp"
+    assert run.step(start + OPTIONS.grasp_timeout_s + 0.01, s=two).phase == "lift"
+
+
+def test_grasp_with_fewer_than_two_grasping_at_timeout_fails_with_no_grasp():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    one = states(thumb=GRASP, index=CONTACT, middle=MISSED)
+    assert run.step(start + OPTIONS.grasp_timeout_s - 0.01, s=one).phase == "grasp"
+    m = run.step(start + OPTIONS.grasp_timeout_s + 0.01, s=one)
+    assert m.phase == "failed" and m.outcome == "no_grasp"
+    assert m.notes[-1] == "1 finger(s) grasping"
+
+
+def test_grasp_ignores_unplanned_fingers_grasping():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    m = run.step(start + OPTIONS.grasp_timeout_s + 0.01,
+                 s=states(thumb=GRASP, ring=GRASP, little=GRASP))
+    assert m.phase == "failed" and m.outcome == "no_grasp"
+
+
+def test_unreachable_lift_fails_with_unreachable():
+    run = Run("force_coordination", actions=FakeActions(ik_fails=True))
+    run.to_grasp(2.0)
+    m = run.step(run.memory.phase_start + OPTIONS.grasp_settle_s + 0.01, s=ALL_GRASP)
+    assert m.phase == "failed" and m.outcome == "unreachable"
+    assert "no arm configuration" in m.notes[-1]
+
+
+# ----------------------------------------------------------------------------- lift, hold, shake
+
+def test_lift_enters_hold_when_the_lift_motion_settles():
+    run = Run("force_coordination")
+    run.to_lift()
+    start = run.memory.phase_start
+    assert run.step(start + 0.5, contact=HOLDING, arm_goal_id=1,
+                    arm_done=True).phase == "lift"  # the approach goal: old
+    assert run.step(start + 0.6, contact=HOLDING, arm_goal_id=2,
+                    arm_done=False).phase == "lift"
+    m = run.step(start + 0.7, contact=HOLDING, arm_goal_id=2, arm_done=True)
+    assert m.phase == "hold" and m.phase_start == start + 0.7
+
+
+def test_lift_timeout_fails_with_lift_timeout():
+    run = Run("force_coordination")
+    run.to_lift()
+    start = run.memory.phase_start
+    assert run.step(start + OPTIONS.lift_timeout_s - 0.01, contact=HOLDING).phase == "lift"
+    m = run.step(start + OPTIONS.lift_timeout_s + 0.01, contact=HOLDING)
+    assert m.phase == "failed" and m.outcome == "lift_timeout"
+
+
+def test_hold_enters_shake_after_hold_s():
+    run = Run("force_coordination")
+    run.to_hold()
+    start = run.memory.phase_start
+    X_lifted = run.memory.X_WP
+    assert run.step(start + OPTIONS.hold_s - 0.01, contact=HOLDING).phase == "hold"
+    m = run.step(start + OPTIONS.hold_s + 0.01, contact=HOLDING)
+    assert m.phase == "shake"
+    (q, X_WP, amplitude, speed), = run.actions.shakes
+    assert X_WP is X_lifted
+    assert amplitude == pytest.approx(OPTIONS.shake_mm / 1000.0)
+    assert speed == pytest.approx(OPTIONS.shake_speed_mm_s / 1000.0)
+    assert m.arm_goal.goal_id == 3 and m.arm_goal.max_speed == SHAKE_SPEED
+    assert m.arm_goal.min_duration == 1.5
+
+
+def test_hold_succeeds_directly_without_shake():
+    run = Run("force_coordination", options=replace(OPTIONS, shake_mm=0.0))
+    run.to_hold()
+    m = run.step(run.memory.phase_start + OPTIONS.hold_s + 0.01, contact=HOLDING)
+    assert m.phase == "success" and m.outcome == "" and m.done
+    assert run.actions.shakes == []
+
+
+def test_shake_succeeds_when_the_shake_motion_settles():
+    run = Run("force_coordination")
+    run.to_shake()
+    start = run.memory.phase_start
+    assert run.step(start + 0.5, contact=HOLDING, arm_goal_id=2,
+                    arm_done=True).phase == "shake"  # the lift goal: old
+    m = run.step(start + 1.0, contact=HOLDING, arm_goal_id=3, arm_done=True)
+    assert m.phase == "success" and m.outcome == ""
+
+
+def test_shake_lasts_at_least_0_2_s_even_if_the_arm_reports_done_at_once():
+    run = Run("force_coordination")
+    run.to_shake()
+    start = run.memory.phase_start
+    assert run.step(start + 0.1, contact=HOLDING, **run.arm_settled()).phase == "shake"
+    assert run.step(start + 0.25, contact=HOLDING, **run.arm_settled()).phase == "success"
+
+
+def test_shake_timeout_fails_with_shake_timeout():
+    run = Run("force_coordination")
+    run.to_shake()
+    start = run.memory.phase_start
+    assert run.step(start + OPTIONS.shake_timeout_s - 0.01, contact=HOLDING).phase == "shake"
+    m = run.step(start + OPTIONS.shake_timeout_s + 0.01, contact=HOLDING)
+    assert m.phase == "failed" and m.outcome == "shake_timeout"
+
+
+@pytest.mark.parametrize("phase", ["lift", "hold", "shake"])
+def test_contact_lost_for_drop_time_fails_with_dropped(phase):
+    run = Run("force_coordination")
+    getattr(run, f"to_{phase}")()
+    t0 = run.memory.phase_start + 0.05
+    one = contacts("thumb")
+    assert run.step(t0, contact=one).phase == phase
+    assert run.step(t0 + 0.5 * DROP_TIME, contact=one).phase == phase
+    m = run.step(t0 + DROP_TIME + 0.001, contact=one)
+    assert m.phase == "failed" and m.outcome == "dropped"
+    assert m.notes[-1] == f"1 fingertip(s) touching in {phase}"
+
+
+@pytest.mark.parametrize("phase", ["lift", "hold", "shake"])
+def test_brief_contact_loss_does_not_fail(phase):
+    run = Run("force_coordination")
+    getattr(run, f"to_{phase}")()
+    t0 = run.memory.phase_start + 0.05
+    run.step(t0, contact=contacts())
+    run.step(t0 + 0.6 * DROP_TIME, contact=HOLDING)  # regained: the drop timer resets
+    run.step(t0 + 0.7 * DROP_TIME, contact=contacts("index"))
+    m = run.step(t0 + 1.3 * DROP_TIME, contact=contacts("index"))
+    assert m.phase == phase and m.lost_since == pytest.approx(t0 + 0.7 * DROP_TIME)
+
+
+def test_ring_and_little_contacts_count_for_holding():
+    run = Run("force_coordination")
+    run.to_hold()
+    t0 = run.memory.phase_start + 0.05
+    run.step(t0, contact=contacts("ring", "little"))
+    m = run.step(t0 + 2 * DROP_TIME, contact=contacts("ring", "little"))
+    assert m.phase == "hold" and m.lost_since is None
+
+
+
+def test_contact_loss_spanning_lift_to_hold_counts_from_its_start():
+    run = Run("force_coordination")
+    run.to_lift()
+    t0 = run.memory.phase_start + 0.5
+    one = contacts("thumb")
+    run.step(t0, contact=one)
+    assert run.step(t0 + 0.5 * DROP_TIME, contact=one, **run.arm_settled()).phase == "hold"
+    m = run.step(t0 + DROP_TIME + 0.001, contact=one)
+    assert m.phase == "failed" and m.outcome == "dropped"
+
+
+def test_contact_loss_spanning_hold_to_shake_counts_from_its_start():
+    run = Run("force_coordination")
+    run.to_hold()
+    t0 = run.memory.phase_start + OPTIONS.hold_s - 0.5 * DROP_TIME
+    one = contacts("thumb")
+    run.step(t0, contact=one)
+    m = run.step(t0 + 0.6 * DROP_TIME, contact=one)
+    assert m.phase == "shake" and m.lost_since == pytest.approx(t0)
+    m = run.step(t0 + DROP_TIME + 0.001, contact=one)
+    assert m.phase == "failed" and m.outcome == "dropped"
+    assert m.notes[-1] == "1 fingertip(s) touching in shake"
+
+
+def test_drop_timer_starts_afresh_in_lift():
+    run = Run("force_coordination")
+    run.to_grasp()
+    run.step(run.memory.phase_start + 0.1, s=ALL_GRASP, contact=contacts())  # no drop in grasp
+    m = run.step(run.memory.phase_start + OPTIONS.grasp_settle_s + 0.05, s=ALL_GRASP,
+                 contact=contacts("thumb"))
+    assert m.phase == "lift" and m.lost_since is None
+    t = m.phase_start
+    assert run.step(t + 0.01, contact=contacts("thumb")).lost_since == pytest.approx(t + 0.01)
+    assert run.step(t + 0.5 * DROP_TIME, contact=contacts("thumb")).phase == "lift"
+
+
+def test_hold_without_shake_does_not_succeed_while_fewer_than_two_fingertips_touch():
+    run = Run("force_coordination", options=replace(OPTIONS, shake_mm=0.0))
+    run.to_hold()
+    t = run.memory.phase_start + OPTIONS.hold_s + 0.01
+    assert run.step(t, contact=contacts("index")).phase == "hold"
+    m = run.step(t + 0.5 * DROP_TIME, contact=contacts("index", "ring"))
+    assert m.phase == "success" and m.outcome == ""
+
+
+def test_hold_without_shake_fails_dropped_if_the_contact_stays_lost():
+    run = Run("force_coordination", options=replace(OPTIONS, shake_mm=0.0))
+    run.to_hold()
+    t = run.memory.phase_start + OPTIONS.hold_s + 0.01
+    assert run.step(t, contact=contacts()).phase == "hold"
+    m = run.step(t + DROP_TIME + 0.001, contact=contacts())
+    assert m.phase == "failed" and m.outcome == "dropped"
+    assert run.actions.shakes == []
+
+
+# ----------------------------------------------------------------------------- terminal, log
+
+@pytest.mark.parametrize("terminal", ["success", "failed"])
+def test_a_terminal_memory_never_changes(terminal):
+    run = Run("force_coordination", options=replace(OPTIONS, shake_mm=0.0))
+    if terminal == "success":
+        run.to_hold()
+        run.step(run.memory.phase_start + OPTIONS.hold_s + 0.01, contact=HOLDING)
+    else:
+        run.step(OPTIONS.approach_timeout_s + 1.0)
+    done = run.memory
+    assert done.phase == terminal and done.done
+    for t, inputs in [(100.0, {}), (101.0, dict(arm_goal_id=99, arm_done=True, s=ALL_GRASP,
+                                               contact=contacts(), served=9, est=SPHERE_ARM))]:
+        assert run.step(t, **inputs) is done
+
+
+def test_phase_log_records_name_start_end_in_order():
+    run = Run("adaptive")
+    run.to_estimate(2.0)  # estimate from 2.15
+    run.answer(2.3, SPHERE_FINGERS)
+    run.step(2.5, p=run.at_starts(REPLANNED))  # not open yet
+    run.step(2.7, p=run.at_open())
+    run.settle(3.0)  # grasp from 3.15
+    run.step(3.15 + OPTIONS.grasp_settle_s + 0.05, s=ALL_GRASP, contact=HOLDING)  # lift 3.7
+    run.step(4.7, contact=HOLDING, **run.arm_settled())  # hold
+    run.step(4.7 + OPTIONS.hold_s + 0.05, contact=HOLDING)  # shake 5.75
+    m = run.step(7.0, contact=HOLDING, **run.arm_settled())
+    assert m.phase == "success"
+    assert [name for name, _, _ in m.log] == [
+        "approach", "pregrasp", "estimate", "retract", "finger_compensation",
+        "grasp", "lift", "hold", "shake"]
+    starts = [start for _, start, _ in m.log]
+    np.testing.assert_allclose(starts, [0.0, 1.0, 2.15, 2.3, 2.7, 3.15, 3.7, 4.7, 5.75])
+    for (_, _, end), (_, next_start, _) in zip(m.log, m.log[1:]):
+        assert end == next_start
+    assert m.log[-1][2] == m.phase_start == 7.0
+
+
+def test_failure_is_logged_after_the_failed_phase():
+    run = Run()
+    run.to_estimate(2.0)
+    m = run.step(2.15 + OPTIONS.estimate_timeout_s + 0.05)  # grasp as is, from 2.7
+    m = run.step(2.7 + OPTIONS.grasp_timeout_s + 0.05)  # nobody grasps
+    assert m.phase == "failed" and m.outcome == "no_grasp"
+    np.testing.assert_allclose(np.array([e[1:] for e in m.log]),
+                               [[0.0, 1.0], [1.0, 2.15], [2.15, 2.7], [2.7, 5.75]])
+    assert [e[0] for e in m.log] == ["approach", "pregrasp", "estimate", "grasp"]
+
+
+# ----------------------------------------------------------------------------- the LeafSystem
+
+def _fix_inputs(system, context, *, arm_goal_id=0, arm_done=0, s=None, p=None, contact=None,
+                est=None, served=0, arm_v=None):
+    arm = np.concatenate([Q_START, np.zeros(7) if arm_v is None else arm_v])
+    system.GetInputPort("arm_state").FixValue(context, arm)
+    system.GetInputPort("arm_goal_id").FixValue(context, [arm_goal_id])
+    system.GetInputPort("arm_done").FixValue(context, [arm_done])
+    system.GetInputPort("state_function").FixValue(context, states() if s is None else s)
+    system.GetInputPort("p_BC_commanded").FixValue(context, np.zeros(15) if p is None else p)
+    system.GetInputPort("in_contact").FixValue(context, contacts() if contact is None else contact)
+    system.GetInputPort("estimate").FixValue(context, AbstractValue.Make(est))
+    system.GetInputPort("served_request").FixValue(context, [served])
+
+
+def _system(memory=None, strategy="adaptive", actions=None, **kwargs):
+    actions = actions or FakeActions()
+    memory = memory or initial_memory(actions, Q_START, APPROACH)
+    return GraspSupervisor(actions, memory, Strategy.named(strategy), OPTIONS, SPHERE, **kwargs)
+
+
+def test_system_declares_the_documented_ports():
+    system = _system()
+    inputs = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
+    outputs = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
+    assert inputs == ["arm_state", "arm_goal_id", "arm_done", "state_function", "p_BC_commanded",
+                      "in_contact", "estimate", "served_request"]
+    assert outputs == ["hand_command", "arm_goal", "estimate_request", "phase", "done", "memory"]
+    sizes = {n: system.GetInputPort(n).size() for n in inputs if n != "estimate"}
+    assert sizes == {"arm_state": 14, "arm_goal_id": 1, "arm_done": 1, "state_function": 5,
+                     "p_BC_commanded": 15, "in_contact": 5, "served_request": 1}
+
+
+def test_system_outputs_of_the_initial_memory():
+    system = _system()
+    context = system.CreateDefaultContext()
+    _fix_inputs(system, context)
+    assert system.GetOutputPort("phase").Eval(context)[0] == PHASES.index("approach")
+    assert system.GetOutputPort("done").Eval(context)[0] == 0.0
+    np.testing.assert_array_equal(system.GetOutputPort("estimate_request").Eval(context),
+                                  np.zeros(5))
+    assert isinstance(system.GetOutputPort("hand_command").Eval(context), HandCommand)
+    goal = system.GetOutputPort("arm_goal").Eval(context)
+    assert goal.goal_id == 1
+    np.testing.assert_array_equal(goal.waypoints, APPROACH.waypoints)
+    memory = system.GetOutputPort("memory").Eval(context)
+    assert memory is system.memory(context) and memory.phase == "approach"
+    output = system.AllocateOutput()
+    system.CalcOutput(context, output)
+    assert output.get_vector_data(system.GetOutputPort("phase").get_index()).GetAtIndex(0) == 0
+
+
+def test_system_measurements_read_every_input():
+    system = _system()
+    context = system.CreateDefaultContext()
+    context.SetTime(1.25)
+    v = np.full(7, 0.003)
+    p = np.arange(15) * 1e-3
+    _fix_inputs(system, context, arm_goal_id=3, arm_done=1, s=ALL_CONTACT, p=p,
+                contact=HOLDING, est=SPHERE_ARM, served=4, arm_v=v)
+    m = system.measurements(context)
+    assert m.t == 1.25 and m.arm_goal_id == 3 and m.arm_done is True and m.served_request == 4
+    np.testing.assert_array_equal(m.arm_q, Q_START)
+    np.testing.assert_array_equal(m.arm_v, v)
+    np.testing.assert_array_equal(m.state_function, ALL_CONTACT)
+    np.testing.assert_array_equal(m.p_BC_commanded, p)
+    np.testing.assert_array_equal(m.in_contact, HOLDING)
+    assert m.estimate == SPHERE_ARM
+    _fix_inputs(system, context, est=None)
+    assert system.measurements(context).estimate is None
+
+
+def test_system_periodic_update_advances_the_phase():
+    system = _system()
+    context = system.CreateDefaultContext()
+    _fix_inputs(system, context, arm_goal_id=1, arm_done=1)
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.015)
+    memory = system.memory(simulator.get_context())
+    assert memory.phase == "pregrasp" and memory.log == (("approach", 0.0, 0.0),)
+    assert system.GetOutputPort("phase").Eval(context)[0] == PHASES.index("pregrasp")
+    assert system.GetOutputPort("hand_command").Eval(context).mode == "reach"
+
+
+def test_system_waits_while_the_arm_moves():
+    system = _system()
+    context = system.CreateDefaultContext()
+    _fix_inputs(system, context, arm_goal_id=1, arm_done=0)
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.05)
+    assert system.GetOutputPort("phase").Eval(context)[0] == PHASES.index("approach")
+
+
+def test_system_reads_the_estimate_port_and_grasps_on_none():
+    run = Run()
+    run.to_estimate()
+    start = run.memory.phase_start
+    system = _system(memory=run.memory, actions=run.actions)
+    context = system.CreateDefaultContext()
+    context.SetTime(start + 0.1)
+    _fix_inputs(system, context, est=SPHERE_NONE, served=1)
+    np.testing.assert_array_equal(system.GetOutputPort("estimate_request").Eval(context),
+                                  [1, 0, 0, 0, 0])
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(start + 0.105)
+    memory = system.memory(context)
+    assert memory.phase == "grasp" and memory.estimates == (SPHERE_NONE,)
+    assert system.GetOutputPort("hand_command").Eval(context).mode == "grasp"
+
+
+def test_system_done_output_and_no_update_once_terminal():
+    run = Run()
+    run.step(OPTIONS.approach_timeout_s + 1.0)
+    failed = run.memory
+    system = _system(memory=failed)
+    context = system.CreateDefaultContext()
+    _fix_inputs(system, context, arm_goal_id=1, arm_done=1)
+    assert system.GetOutputPort("done").Eval(context)[0] == 1.0
+    assert system.GetOutputPort("phase").Eval(context)[0] == PHASES.index("failed")
+    Simulator(system, context).AdvanceTo(0.05)
+    assert system.memory(context) is failed
+
+
+@pytest.mark.parametrize("period", [0.0, -0.01, float("nan"), float("inf")])
+def test_system_rejects_a_bad_period(period):
+    with pytest.raises(ValueError, match="supervisor period must be > 0 s"):
+        _system(period=period)
+
+
+# ----------------------------------------------------------------------------- the probe finger
+
+def _probe_run(**kwargs) -> Run:
+    return Run("adaptive", actions=FakeActions(rotating=False, probe=PROBE, **kwargs))
+
+
+WITH_PROBE = states(thumb=CONTACT, index=CONTACT, middle=CONTACT, ring=CONTACT)
+
+
+def test_probing_pregrasp_waits_for_the_probe_finger_too():
+    run = _probe_run()
+    run.to_pregrasp()
+    assert run.settle(2.0, s=ALL_CONTACT).phase == "pregrasp"  # ring (the probe) still FREE
+    m = run.settle(3.0, s=WITH_PROBE)
+    assert m.phase == "estimate" and m.request[1] == COMPONENTS.index("angle")
+
+
+def test_probe_touching_alone_counts_as_contact():
+    run = _probe_run()
+    run.to_pregrasp()
+    m = run.settle(2.0, s=states(thumb=MISSED, index=MISSED, middle=MISSED, ring=CONTACT))
+    assert m.phase == "estimate"
+
+
+def test_probe_retracts_when_the_others_grasp_and_does_not_count_for_the_grasp():
+    run = _probe_run()
+    run.to_pregrasp()
+    run.settle(2.0, s=WITH_PROBE)
+    m = run.answer(2.3, BLOCK_NONE)
+    assert m.phase == "grasp" and m.probing
+    assert m.hand_command.mode == "grasp" and m.hand_command.grasp
+    assert m.hand_command.probe == "retract"
+    # the three grasp fingers grasping suffice: the retracting probe is not waited for
+    m = run.step(2.3 + OPTIONS.grasp_settle_s + 0.05, s=ALL_GRASP)
+    assert m.phase == "lift"
+
+
+def test_probing_retract_waits_for_the_probe_to_open_before_the_arm_moves():
+    run = _probe_run()
+    run.to_pregrasp()
+    run.settle(2.0, s=WITH_PROBE)
+    m = run.answer(2.3, BLOCK_ARM)
+    assert m.phase == "retract" and m.hand_command.probe == "retract"
+    assert run.step(2.5, p=run.at_open(probe=False)).phase == "retract"  # probe not back
+    m = run.step(2.6, p=run.at_open(probe=True))
+    assert m.phase == "arm_compensation"
+    m = run.step(4.0, **run.arm_settled())
+    assert m.phase == "pregrasp" and m.probing and m.hand_command.probe == "reach"
+    m = run.settle(4.5, s=WITH_PROBE)
+    assert m.phase == "estimate"
+    assert m.request == (2, COMPONENTS.index("position"), 0.0, 0.0, BLOCK_ARM.dtheta)
+
+
+def test_finger_compensation_drops_the_probe_after_retracting_it_with_the_others():
+    run = _probe_run()
+    run.to_pregrasp()
+    run.settle(2.0, s=WITH_PROBE)
+    m = run.answer(2.3, BLOCK_FINGERS)
+    assert m.phase == "retract" and m.lines == REPLANNED and not m.probing
+    assert m.hand_command.mode == "retract" and m.hand_command.lines == PLANNED
+    assert m.hand_command.probe == "retract"  # the probe goes back to the open hand too
+    m = run.step(2.7, p=run.at_open(PLANNED, probe=True))
+    assert m.phase == "finger_compensation" and m.hand_command.probe == ""
+    assert m.hand_command.lines == REPLANNED
+    m = run.settle(3.0, s=ALL_CONTACT)  # the probe (ring) no longer waited for
+    assert m.phase == "grasp" and m.hand_command.probe == ""
+
+
+def test_finger_compensation_retract_waits_for_the_probe_to_open_too():
+    run = _probe_run()
+    run.to_pregrasp()
+    run.settle(2.0, s=WITH_PROBE)
+    run.answer(2.3, BLOCK_FINGERS)
+    probe_away = run.at_open(PLANNED, probe=True).reshape(-1, 3)
+    probe_away[hand.FINGERS.index("ring")] = PROBE[1].end  # the probe still at its contact
+    assert run.step(2.5, p=probe_away.ravel()).phase == "retract"
+    assert run.step(2.7, p=run.at_open(PLANNED, probe=True)).phase == "finger_compensation"
+
+
+def test_shake_does_not_succeed_while_fewer_than_two_fingertips_touch():
+    run = Run("force_coordination")
+    run.to_shake()
+    t = run.memory.phase_start + 0.3
+    m = run.step(t, contact=contacts("thumb"), **run.arm_settled())
+    assert m.phase == "shake"
+    m = run.step(t + 0.01, contact=HOLDING, **run.arm_settled())
+    assert m.phase == "success"
