@@ -60,6 +60,10 @@ the axis directly (the point moved inwards by the section radius along the norma
 NORMAL_TOLERANCE = math.radians(10.0)
 """Error of a measured contact normal accepted when two contacts place a rotating body's axis."""
 
+MIRROR_NORMAL_ANGLE = math.radians(30.0)
+"""A rotating-body fit whose surface normal at a contact differs from the measured one by more
+than this is not the contacts' pose (it is the mirror image of the right one)."""
+
 CAP_BAND = 1e-3
 """A contact without a normal closer than this (m) to the height of a flat top or bottom face is
 taken to be on that face; a pose error never changes those heights, and they carry no planar
@@ -537,7 +541,25 @@ def _fit_rotating(problem: _Problem, indices: Sequence[int]) -> _Fit:
     along = np.linalg.svd(xy - mean)[2][0]
     offset = fit.q[:2] - mean
     mirror = mean + 2.0 * along * (offset @ along) - offset
-    return _select(problem, [fit, _refine_rotating(obj, points, mirror)])
+    fits = [fit, _refine_rotating(obj, points, mirror)]
+    return _select(problem, _agreeing_with_normals(problem, indices, fits))
+
+
+def _agreeing_with_normals(problem: _Problem, indices: Sequence[int], fits: list[_Fit]
+                           ) -> list[_Fit]:
+    """The fits of a rotating body whose surface normals at the contacts agree with the measured
+    ones (within :data:`MIRROR_NORMAL_ANGLE`), which tells a fit from its mirror image; all of
+    them when no contact has a normal or none agrees."""
+    used = [i for i in indices if problem.has_normal[i]]
+    if not used:
+        return fits
+    points, measured = problem.points[used], problem.normals[used]
+    agreeing = []
+    for fit in fits:
+        _, model = problem.obj.closest_surface_point(points - np.array([fit.q[0], fit.q[1], 0.0]))
+        if np.all(np.sum(model * measured, axis=1) >= math.cos(MIRROR_NORMAL_ANGLE)):
+            agreeing.append(fit)
+    return agreeing or fits
 
 
 def _axis_from_normals(obj: ObjectModel, points: np.ndarray, normals: np.ndarray,

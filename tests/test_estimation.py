@@ -243,6 +243,17 @@ def test_nearly_collinear_noisy_cylinder_contacts_are_ambiguous():
     assert "ambiguous" in estimate.reason
 
 
+def test_measured_normals_tell_nearly_collinear_contacts_from_their_mirror_image():
+    obj = objects.get("cylinder_d40_h200")
+    layout = ((30.0, 0.08), (30.0, 0.12), (150.0, 0.10))
+    error = PoseError(0.01, -0.02)
+    points, normals, _ = _world_contacts(obj, side_surface_points(obj, layout), error)
+    points = points + np.random.default_rng(7).normal(0.0, 1e-5, points.shape)
+    estimate = estimate_pose_error(obj, IDENTITY, [Contact(p, n) for p, n in zip(points, normals)])
+    assert estimate.valid, estimate.reason
+    assert math.hypot(estimate.dx - error.dx, estimate.dy - error.dy) < 1e-3
+
+
 @pytest.mark.parametrize("layout", [
     ((0, 0.2, 0.1), (0, 0.5, 0.1), (0, 0.8, 0.1)),
     ((0, 0.1, 0.05), (0, 0.4, 0.15), (0, 0.6, 0.1), (0, 0.9, 0.12)),
