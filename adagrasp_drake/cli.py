@@ -82,12 +82,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
     if result.replay is not None:
         print(f"replay: {result.replay}")
     if args.meshcat:
-        print("Meshcat stays open; press Ctrl-C to quit.", flush=True)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        _keep_meshcat_open()
     return 0
 
 
@@ -245,8 +240,20 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
         from adagrasp_drake.plotting import write_trial_plot
 
         write_trial_plot(log, args.plot, title=f"{result.object}, {result.strategy}")
-    print(json.dumps(result.to_json(), indent=2) if args.json else _summary(result))
+    print(json.dumps(result.to_json(), indent=2) if args.json else _summary(result), flush=True)
+    if args.meshcat:
+        _keep_meshcat_open()
     return 0
+
+
+def _keep_meshcat_open() -> None:
+    """Block until Ctrl-C so the browser keeps its live view."""
+    print("Meshcat stays open; press Ctrl-C to quit.", file=sys.stderr, flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
 
 
 def _cmd_diagram(args: argparse.Namespace) -> int:

@@ -282,14 +282,24 @@ class FingerState:
         return cls(**values)
 
 
+def _det3(J: np.ndarray) -> float:
+    """Determinant of a 3x3 matrix (cheaper than numpy's LU for one small matrix)."""
+    return float(J[0, 0] * (J[1, 1] * J[2, 2] - J[1, 2] * J[2, 1])
+                 - J[0, 1] * (J[1, 0] * J[2, 2] - J[1, 2] * J[2, 0])
+                 + J[0, 2] * (J[1, 0] * J[2, 1] - J[1, 1] * J[2, 0]))
+
+
+_POSITION_GAINS = np.array([g[0] for g in hand.FINGER_GAINS])
+"""Position-loop stiffness of the abduction, proximal and middle actuators, N·m/rad."""
+
+
 def position_compliance(q, strength: float = 1.0) -> np.ndarray:
     """Cartesian compliance ``J K_p^-1 J^T`` (m/N, 3x3) of a finger's position loop at ``q``.
 
     ``strength`` scales the actuator stiffness (the thumb's ``hand.THUMB_STRENGTH``).
     """
     J = FINGER.jacobian(q)
-    kp = np.array([g[0] for g in hand.FINGER_GAINS]) * strength
-    return J @ np.diag(1.0 / kp) @ J.T
+    return (J / (_POSITION_GAINS * strength)) @ J.T
 
 
 def _path_point(state: FingerState) -> tuple[np.ndarray, np.ndarray]:
@@ -495,7 +505,7 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
     state.xdot_c = (state.x_c - x_prev) / h
     state.q_c = q_c
     J = FINGER.jacobian(q_c)
-    if abs(np.linalg.det(J)) > 1e-9:
+    if abs(_det3(J)) > 1e-9:
         state.v_c = np.linalg.solve(J, state.xdot_c)
     else:  # a stretched finger: the least-squares joint velocity
         state.v_c = np.linalg.lstsq(J, state.xdot_c, rcond=1e-6)[0]

@@ -51,10 +51,9 @@ class FingerKinematics:
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
 
     def _plane(self, q1: float, q2: float) -> tuple[float, float]:
-        phis = (q1, q1 + q2, q1 + 2 * q2)
-        lengths = (self.l1, self.l2, self.l3)
-        u = sum(L * math.sin(p) for L, p in zip(lengths, phis))
-        w = sum(L * math.cos(p) for L, p in zip(lengths, phis))
+        p2, p3 = q1 + q2, q1 + 2 * q2
+        u = self.l1 * math.sin(q1) + self.l2 * math.sin(p2) + self.l3 * math.sin(p3)
+        w = self.l1 * math.cos(q1) + self.l2 * math.cos(p2) + self.l3 * math.cos(p3)
         return u, w
 
     def forward(self, q) -> np.ndarray:
@@ -81,13 +80,15 @@ class FingerKinematics:
     def jacobian(self, q) -> np.ndarray:
         """3x3 ``∂p_B/∂q`` (m/rad), the distal coupling included (middle column = q2 + q3)."""
         a, q1, q2 = _three(q, "q")
-        phis = (q1, q1 + q2, q1 + 2 * q2)
-        lengths = (self.l1, self.l2, self.l3)
-        u, w = self._plane(q1, q2)
-        du1 = sum(L * math.cos(p) for L, p in zip(lengths, phis))
-        dw1 = -sum(L * math.sin(p) for L, p in zip(lengths, phis))
-        du2 = self.l2 * math.cos(phis[1]) + 2 * self.l3 * math.cos(phis[2])
-        dw2 = -self.l2 * math.sin(phis[1]) - 2 * self.l3 * math.sin(phis[2])
+        s1, c1 = math.sin(q1), math.cos(q1)
+        s2, c2 = math.sin(q1 + q2), math.cos(q1 + q2)
+        s3, c3 = math.sin(q1 + 2 * q2), math.cos(q1 + 2 * q2)
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        w = l1 * c1 + l2 * c2 + l3 * c3
+        du1 = w
+        dw1 = -(l1 * s1 + l2 * s2 + l3 * s3)
+        du2 = l2 * c2 + 2 * l3 * c3
+        dw2 = -l2 * s2 - 2 * l3 * s3
         s, c = math.sin(a), math.cos(a)
         return np.array([
             [0.0, du1, du2],
@@ -117,19 +118,20 @@ class FingerKinematics:
         q1 = math.remainder(math.atan2(x, w) - math.atan2(u0, w0), 2 * math.pi)
         q = np.array([a, q1, q2])
         names = ("abduction", "proximal", "middle")
-        for value, lo, hi, name in zip(q, self.lower, self.upper, names):
+        limits = (self.abduction_limits, self.proximal_limits, self.middle_limits)
+        for value, (lo, hi), name in zip((a, q1, q2), limits, names):
             if not lo - 1e-9 <= value <= hi + 1e-9:
                 raise UnreachableError(
                     f"fingertip target {np.round([x, y, z], 5).tolist()} m needs the {name} joint at "
                     f"{math.degrees(value):.2f} deg, outside [{math.degrees(lo):.1f}, "
                     f"{math.degrees(hi):.1f}] deg"
                 )
-        return np.clip(q, self.lower, self.upper)  # only removes the 1e-9 rounding margin
+        return np.clip(q, *_limit_arrays(self))  # only removes the 1e-9 rounding margin
 
     def _middle_angle_for_reach(self, r: float) -> float:
         """The middle angle in its range whose reach is ``r``: a quadratic in cos(q2)."""
         lo, hi = self.middle_limits
-        r_max, r_min = self._reach(lo), self._reach(hi)
+        r_max, r_min = _reach_range(self)
         if not r_min - 1e-12 <= r <= r_max + 1e-12:
             raise UnreachableError(
                 f"fingertip target at {r * 1000:.2f} mm from the finger base; reachable "
@@ -152,7 +154,23 @@ class FingerKinematics:
         return True
 
 
+@lru_cache(maxsize=None)
+def _reach_range(kinematics: FingerKinematics) -> tuple[float, float]:
+    """(largest, smallest) distance of the fingertip centre from the base, m."""
+    lo, hi = kinematics.middle_limits
+    return kinematics._reach(lo), kinematics._reach(hi)
+
+
+@lru_cache(maxsize=None)
+def _limit_arrays(kinematics: FingerKinematics) -> tuple[np.ndarray, np.ndarray]:
+    return kinematics.lower, kinematics.upper
+
+
 def _three(v, field: str) -> np.ndarray:
+    if type(v) is np.ndarray and v.shape == (3,) and v.dtype == float:
+        if not (math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])):
+            raise ValueError(f"{field} must be 3 finite numbers, got {v!r}")
+        return v
     arr = np.asarray(v, dtype=float).reshape(-1)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{field} must be 3 finite numbers, got {v!r}")

@@ -5,6 +5,7 @@ For each ``diagrams/grasp_*.yaml`` it runs the trial (no visualization), then si
 scene for the same simulated time with only the plant, gravity feed-forward and constant
 commands (the arm at its start posture, the hand open), and prints both and their ratio: what
 the controllers, the sensor, the estimator, the supervisor and the loggers add to the plant.
+Then the plant alone from each trial's holding state, to show what the fingertip contacts cost.
 Goals (issue 6): real-time factor >= 1.0 for an adaptive trial, ratio <= 1.25.
 """
 
@@ -13,6 +14,7 @@ import time
 
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
 from adagrasp_drake.diagram import build_grasp_diagram
 from adagrasp_drake.paths import diagrams_dir
@@ -47,6 +49,37 @@ def bare_plant_wall(scenario, simulated_s: float) -> float:
     return time.perf_counter() - start
 
 
+def held_plant_rtf(scenario, simulated_s: float = 2.0) -> float:
+    """Real-time factor of the plant alone, with constant commands, from the state the trial of
+    ``scenario`` reaches once the object is held (the start of its hold phase): the plant's own
+    cost with the fingertip contacts, without the controllers."""
+    grasp = build_grasp_diagram(scenario)
+    simulator = Simulator(grasp.diagram)
+    context = simulator.get_mutable_context()
+    supervisor = grasp.supervisor.GetMyContextFromRoot(context)
+    while grasp.supervisor.memory(supervisor).phase != "hold":
+        if grasp.supervisor.memory(supervisor).done or context.get_time() > 60.0:
+            raise RuntimeError(f"{scenario.object}: the trial never reached the hold phase")
+        simulator.AdvanceTo(context.get_time() + 0.1)
+    plant = grasp.scene.plant
+    state = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context))
+    commands = [system.GetOutputPort("desired_state").Eval(system.GetMyContextFromRoot(context))
+                for system in (grasp.arm_controller, grasp.controller)]
+    builder = DiagramBuilder()
+    scene = add_scene(builder, scenario.scene_config())
+    add_gravity_feedforward(builder, scene)
+    for model, command in zip((scene.arm, scene.hand), commands):
+        source = builder.AddSystem(ConstantVectorSource(command))
+        builder.Connect(source.get_output_port(), scene.plant.get_desired_state_input_port(model))
+    bare = Simulator(builder.Build())
+    scene.plant.SetPositionsAndVelocities(
+        scene.plant.GetMyMutableContextFromRoot(bare.get_mutable_context()), state)
+    bare.Initialize()
+    start = time.perf_counter()
+    bare.AdvanceTo(simulated_s)
+    return simulated_s / (time.perf_counter() - start)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strategy", default="adaptive")
@@ -66,6 +99,13 @@ def main() -> None:
         print(f"{name:<14} {outcome:<18} {result.sim_time_s:>6.2f} {result.wall_time_s:>7.2f} "
               f"{result.real_time_factor:>5.2f} {bare:>11.2f} {result.sim_time_s / bare:>8.2f} "
               f"{result.wall_time_s / bare:>6.2f}")
+    print("\nThe plant alone with constant commands from the start of each hold phase (the object"
+          " in the fingertips), 2 s:")
+    for name in args.experiments:
+        scenario = load_scenario(diagrams_dir() / f"grasp_{name}.yaml")
+        if args.time_step is not None:
+            scenario.plant.time_step = args.time_step
+        print(f"{name:<14} real-time factor {held_plant_rtf(scenario):.2f}")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ refreshed every ``period`` seconds, so the outputs are what a sampled sensor wou
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,19 +99,20 @@ class _Kinds:
             X_BG = inspector.GetPoseInFrame(skin)
             half = 0.5 * capsule.length()
             X_FG = X_FB.multiply(X_BG)
-            self.spine_F.append((X_FG.multiply([0.0, 0.0, -half]),
-                                 X_FG.multiply([0.0, 0.0, half])))
+            self.spine_F.append((np.asarray(X_FG.multiply([0.0, 0.0, -half]), float),
+                                 np.asarray(X_FG.multiply([0.0, 0.0, half]), float)))
 
 
-def _skin_normal(X_WF: RigidTransform, spine_F, p_W: np.ndarray) -> np.ndarray:
+def _skin_normal(R_WF: np.ndarray, p_WF: np.ndarray, spine_F, p_W: np.ndarray) -> np.ndarray:
     """The fingertip skin's outward normal (world) at the contact point ``p_W``: from the nearest
-    point of the capsule's axis towards it, as a tactile fingertip of known shape reports it."""
-    a, b = (np.asarray(p, float) for p in spine_F)
-    p = X_WF.inverse().multiply(p_W)
+    point of the capsule's axis (``spine_F``, two points in F) towards it, as a tactile fingertip
+    of known shape reports it. ``R_WF``, ``p_WF``: the fingertip frame's pose."""
+    a, b = spine_F
+    p = R_WF.T @ (p_W - p_WF)
     u = b - a
-    t = float(np.clip(np.dot(p - a, u) / np.dot(u, u), 0.0, 1.0))
+    t = min(max(float(np.dot(p - a, u) / np.dot(u, u)), 0.0), 1.0)
     n = p - (a + t * u)
-    return X_WF.rotation().multiply(n / max(np.linalg.norm(n), 1e-300))
+    return R_WF @ (n / max(math.sqrt(float(n @ n)), 1e-300))
 
 
 def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: _Kinds,
@@ -118,6 +120,8 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
     """The sensor's measurement vector from one ``ContactResults`` (layout: ``FINGER_FIELDS``
     per finger, then the object's force from non-fingertip hand bodies, N)."""
     n_fingers = len(X_WF)
+    R_WF = [X.rotation().matrix() for X in X_WF]
+    p_WF = [X.translation() for X in X_WF]
     touches = [_Touch.empty() for _ in range(n_fingers)]
     other = np.zeros(n_fingers)
     hand_on_object = 0.0
@@ -160,7 +164,8 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
         centroid = np.asarray(surface.centroid())
         if {kind_m, kind_n} == {"tip", "object"}:
             finger = finger_m if kind_m == "tip" else finger_n
-            into_object = _skin_normal(X_WF[finger], kinds.spine_F[finger], centroid)
+            into_object = _skin_normal(R_WF[finger], p_WF[finger], kinds.spine_F[finger],
+                                       centroid)
             n_into_M = -into_object if kind_m == "tip" else into_object
         record(kind_m, finger_m, kind_n, F_M, n_into_M, centroid, area)
         record(kind_n, finger_n, kind_m, -F_M, -n_into_M, centroid, area)
@@ -180,20 +185,20 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
         record(kind_b, finger_b, kind_a, F_B, -n_BA, point, 1.0)
 
     out = np.zeros(n_fingers * _PER_FINGER + 1)
-    for i, (touch, X) in enumerate(zip(touches, X_WF)):
+    for i, touch in enumerate(touches):
         row = out[i * _PER_FINGER:(i + 1) * _PER_FINGER]
         noisy_other = other[i] + (rng.normal(0.0, noise.force_sigma) if noise.force_sigma else 0.0)
         row[_SLICES["other_force"]] = max(noisy_other, 0.0)
         if touch.weight == 0.0:
             continue
-        R_FW = X.rotation().inverse()
+        R_FW = R_WF[i].T
         n_W = touch.vector_area / np.linalg.norm(touch.vector_area)
-        n_F = R_FW.multiply(n_W)
-        p_F = X.inverse().multiply(touch.weighted_point / touch.weight)
+        n_F = R_FW @ n_W
+        p_F = R_FW @ (touch.weighted_point / touch.weight - p_WF[i])
         if noise.location_sigma:
             step = rng.normal(0.0, noise.location_sigma, 3)
             p_F = p_F + step - np.dot(step, n_F) * n_F  # a skin errs along itself
-        f_F = R_FW.multiply(touch.force)
+        f_F = R_FW @ touch.force
         normal_force = float(np.dot(touch.force, n_W))
         total_force = float(np.linalg.norm(touch.force))
         if noise.force_sigma:
