@@ -1,6 +1,6 @@
-"""The ``adagrasp`` command line: run a ``grasp`` trial, write the ``diagram`` graph, ``show`` a
-scene, list ``objects``, print a ``plan``, draw grasp-quality ``map``s, derive the ``compensation``
-table.
+"""The ``adagrasp`` command line: run a ``grasp`` trial, write the ``diagram`` graph, rate a
+grasp's ``robust`` quality under pose uncertainty, ``show`` a scene, list ``objects``, print a
+``plan``, draw grasp-quality ``map``s, derive the ``compensation`` table.
 
 Bad input (unknown object or field, out-of-range pose error, unreadable scenario) prints one line
 ``adagrasp: error: ...`` and exits with code 2, writing no file.
@@ -256,6 +256,28 @@ def _keep_meshcat_open() -> None:
         pass
 
 
+def _cmd_robust(args: argparse.Namespace) -> int:
+    from adagrasp_drake.robust import ErrorDistribution, robust_quality
+
+    obj = objects.get(args.object)
+    distribution = ErrorDistribution(args.distribution, args.shift_mm, args.angle_deg)
+    result = robust_quality(obj, distribution, samples=args.samples, seed=args.seed)
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2, allow_nan=False))
+        return 0
+    d = result.distribution
+    print(f"{obj.name}: {result.samples} pose errors, {d.kind} {d.shift_mm:g} mm"
+          + (f", {d.angle_deg:g} deg" if d.angle_deg else "") + f", seed {result.seed}")
+    print(f"{'grasp':<12} {'P(force closure)':>16} {'95 % interval':>16} {'interference':>12} "
+          f"{'mean dQ':>9} {'wall s':>7}")
+    for mode in (result.direct, result.compensated):
+        low, high = mode.p_fc_interval
+        mean = f"{mode.mean_dq_finite:+.3f}" if math.isfinite(mode.mean_dq_finite) else "n/a"
+        print(f"{mode.mode:<12} {mode.p_fc:>16.3f} {f'[{low:.3f}, {high:.3f}]':>16} "
+              f"{mode.out_fraction:>12.3f} {mean:>9} {mode.wall_time_s:>7.1f}")
+    return 0
+
+
 def _cmd_diagram(args: argparse.Namespace) -> int:
     from adagrasp_drake.diagram import write_graph
 
@@ -287,6 +309,20 @@ def _parser() -> argparse.ArgumentParser:
     trial.add_argument("--port", type=int, help="Meshcat port (default: first free from 7000)")
     trial.add_argument("--json", action="store_true", help="print the result as one JSON object")
     trial.set_defaults(run=_cmd_grasp)
+
+    robust = commands.add_parser(
+        "robust", help="probability of force closure under a pose-error distribution "
+        "(kinematic Monte Carlo, direct and finger-compensated)")
+    robust.add_argument("--object", required=True, help="object name (see `adagrasp objects`)")
+    robust.add_argument("--distribution", default="uniform", help="uniform or gaussian")
+    robust.add_argument("--shift-mm", dest="shift_mm", type=float, default=10.0,
+                        help="uniform: half-width of the dx, dy box; gaussian: their sigma, mm")
+    robust.add_argument("--angle-deg", dest="angle_deg", type=float, default=0.0,
+                        help="the same for dtheta, degrees (0 for rotating bodies)")
+    robust.add_argument("--samples", type=int, default=2000, help="Monte Carlo samples")
+    robust.add_argument("--seed", type=int, default=0, help="seed of the samples")
+    robust.add_argument("--json", action="store_true", help="print JSON")
+    robust.set_defaults(run=_cmd_robust)
 
     graph = commands.add_parser("diagram", help="write the grasp diagram's system graph (DOT)")
     graph.add_argument("--out", default=str(Path("diagrams") / "grasp_diagram.dot"),

@@ -17,7 +17,10 @@ timeouts), and judges the outcome from the plant's true state, which the strateg
   spheres, which roll).
 
 Success: the supervisor finished the shake, the object rose at least ``lift_mm - LIFT_MARGIN``
-and did not slip, no palm contact, and ``final_dq < 0``. Otherwise ``failure_reason`` says why.
+and did not slip, no palm contact, and ``final_dq < 0``. Otherwise ``failure_reason`` says why;
+a simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN or a
+speed passes :data:`MAX_SPEED`) ends the trial with ``simulation_failed`` and Drake's message in
+the notes, never a traceback.
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ TIP_ANGLE = math.radians(20.0)
 """An object whose vertical axis turns more than this before the grasp has tipped, rad."""
 TIME_MARGIN = 1.0
 """Added to the sum of the phases' timeouts for the simulation's upper bound, s."""
+MAX_SPEED = 50.0
+"""A generalized speed (rad/s or m/s) beyond this means the simulation has blown up."""
 
 
 @dataclass
@@ -97,8 +102,9 @@ class TrialResult:
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
 
     def to_json(self) -> dict:
-        """The result as one JSON object (the ``adagrasp grasp --json`` output)."""
-        return {
+        """The result as one JSON object (the ``adagrasp grasp --json`` output); a number that
+        is not finite (a failed simulation's) is null."""
+        return _finite_or_null({
             "object": self.object, "strategy": self.strategy, "seed": self.seed,
             "true_error": self.true_error, "estimated_error": self.estimated_error,
             "compensation": self.compensation, "estimates": self.estimates,
@@ -110,7 +116,18 @@ class TrialResult:
             "phases": self.phases, "palm_contact": self.palm_contact,
             "sim_time_s": self.sim_time_s, "wall_time_s": round(self.wall_time_s, 3),
             "real_time_factor": round(self.real_time_factor, 3), "notes": self.notes,
-        }
+        })
+
+
+def _finite_or_null(value):
+    """``value`` with every non-finite float inside it replaced by None."""
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def time_limit(scenario: Scenario) -> float:
@@ -141,7 +158,12 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     context = simulator.get_mutable_context()
     supervisor_context = grasp.supervisor.GetMyContextFromRoot(context)
 
+    plant_context = grasp.scene.plant.GetMyContextFromRoot(context)
+
     def monitor(root_context):
+        problem = health_problem(grasp.scene.plant, plant_context)
+        if problem is not None:
+            return EventStatus.Failed(grasp.scene.plant, problem)
         if grasp.supervisor.memory(supervisor_context).done:
             return EventStatus.ReachedTermination(grasp.supervisor, "the supervisor is done")
         return EventStatus.Succeeded()
@@ -152,13 +174,42 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     if html is not None:
         grasp.visualization.start_recording()
     start = time.perf_counter()
-    simulator.Initialize()
-    simulator.AdvanceTo(time_limit(scenario))
+    failure = None
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(time_limit(scenario))
+    except RuntimeError as error:  # a contact solver failure, or the monitor's health check
+        failure = " ".join(str(error).split())
     wall = time.perf_counter() - start
     if html is not None:
         grasp.visualization.save_replay(html)
     log = _collect_log(grasp, context)
-    return judge(grasp, context, log, wall), log
+    if failure is not None:
+        log = _finite_rows(log)
+    return judge(grasp, context, log, wall, failure=failure), log
+
+
+def _finite_rows(log: TrialLog) -> TrialLog:
+    """The samples of ``log`` up to the first one holding a non-finite value."""
+    bad = np.zeros(len(log.t), dtype=bool)
+    for values in log.signals.values():
+        bad |= ~np.all(np.isfinite(values), axis=1)
+    keep = int(np.argmax(bad)) if bad.any() else len(log.t)
+    keep = max(keep, 1)
+    return TrialLog(log.t[:keep], {k: v[:keep] for k, v in log.signals.items()})
+
+
+def health_problem(plant, plant_context) -> str | None:
+    """What is wrong with the plant's state (non-finite values, a speed beyond
+    :data:`MAX_SPEED`), or None."""
+    x = plant.GetPositionsAndVelocities(plant_context)
+    if not np.all(np.isfinite(x)):
+        return f"the plant state is not finite at t = {plant_context.get_time():.3f} s"
+    speed = float(np.max(np.abs(x[plant.num_positions():]), initial=0.0))
+    if speed > MAX_SPEED:
+        return (f"a generalized speed reached {speed:.3g} (more than {MAX_SPEED:g} rad/s or "
+                f"m/s) at t = {plant_context.get_time():.3f} s: the simulation blew up")
+    return None
 
 
 def _collect_log(grasp: GraspDiagram, context) -> TrialLog:
@@ -186,8 +237,10 @@ def _index_at(log: TrialLog, t: float) -> int:
     return int(min(np.searchsorted(log.t, t - 1e-9), len(log.t) - 1))
 
 
-def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float) -> TrialResult:
-    """The :class:`TrialResult` of a finished simulation (see the module docstring)."""
+def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
+          failure: str | None = None) -> TrialResult:
+    """The :class:`TrialResult` of a finished simulation (see the module docstring). With a
+    ``failure`` (the simulator's message) the trial failed with ``simulation_failed``."""
     scenario = grasp.scenario
     obj = grasp.scene.object_model
     plant = grasp.scene.plant
@@ -227,7 +280,9 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float) -> Tria
     fingers, dq = _final_contacts(grasp, log, poses[-1], plant, plant_context)
     lift_target = scenario.sequence.lift_mm / 1000.0
     reason = memory.outcome if memory.phase == "failed" else None
-    if reason is None:
+    if failure is not None:
+        reason = "simulation_failed"
+    elif reason is None:
         if lift < 0.5 * lift_target:
             reason = "dropped"
         elif lift < lift_target - LIFT_MARGIN or slip > SLIP_LIMIT:
@@ -236,7 +291,8 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float) -> Tria
             reason = "palm_contact"
         elif dq is None or dq >= 0.0:
             reason = "no_force_closure"
-    if reason is not None and tilt > TIP_ANGLE and not isinstance(obj, objects.Sphere):
+    if (reason is not None and failure is None and tilt > TIP_ANGLE
+            and not isinstance(obj, objects.Sphere)):
         reason = "tipped"  # a sphere rolls: its turn is no tipping
     estimate = memory.estimates[-1] if memory.estimates else None
     compensation = ("arm" if "arm" in memory.compensations else
@@ -256,7 +312,8 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float) -> Tria
         + [{"name": memory.phase, "start": round(memory.phase_start, 3),
             "end": round(end_time, 3)}],
         palm_contact=palm_contact, sim_time_s=round(end_time, 3), wall_time_s=wall_time,
-        notes=list(memory.notes) + [f"compensations: {', '.join(memory.compensations) or 'none'}",
+        notes=list(memory.notes) + ([f"simulation failed: {failure}"] if failure else [])
+        + [f"compensations: {', '.join(memory.compensations) or 'none'}",
                                     f"tilt before the grasp {math.degrees(tilt):.1f} deg",
                                     f"slip in the hand {slip * 1000:.1f} mm"])
 

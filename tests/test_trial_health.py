@@ -1,0 +1,64 @@
+"""A simulation that fails ends the trial with ``simulation_failed``, never a traceback."""
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from adagrasp_drake import trial
+from adagrasp_drake.scenario import Scenario
+from adagrasp_drake.scene import SceneConfig, add_scene
+
+
+@pytest.fixture(scope="module")
+def plant_and_context():
+    builder = DiagramBuilder()
+    scene = add_scene(builder, SceneConfig())
+    return scene.plant, scene.plant.CreateDefaultContext()
+
+
+def test_a_healthy_state_has_no_problem(plant_and_context):
+    plant, context = plant_and_context
+    assert trial.health_problem(plant, context) is None
+
+
+def test_a_non_finite_state_is_a_problem(plant_and_context):
+    plant, context = plant_and_context
+    context = context.Clone()
+    context.get_mutable_discrete_state_vector().SetAtIndex(3, np.nan)  # Set* refuses NaN
+    assert "not finite" in trial.health_problem(plant, context)
+
+
+def test_an_exploding_speed_is_a_problem(plant_and_context):
+    plant, context = plant_and_context
+    context = context.Clone()
+    v = np.zeros(plant.num_velocities())
+    v[-1] = 2 * trial.MAX_SPEED
+    plant.SetVelocities(context, v)
+    assert "blew up" in trial.health_problem(plant, context)
+
+
+class FailingSimulator:
+    """A Simulator whose run stops with a Drake-like error after 0.2 s simulated."""
+
+    def __init__(self, diagram):
+        self._simulator = Simulator(diagram)
+
+    def __getattr__(self, name):
+        return getattr(self._simulator, name)
+
+    def AdvanceTo(self, t):
+        self._simulator.AdvanceTo(min(t, 0.2))
+        raise RuntimeError("SapSolver: the solver failed to converge\n(made up for the test)")
+
+
+def test_a_failed_simulation_ends_the_trial_with_simulation_failed(monkeypatch):
+    monkeypatch.setattr(trial, "Simulator", FailingSimulator)
+    result, log = trial.run_trial(Scenario())
+    assert not result.success
+    assert result.failure_reason == "simulation_failed"
+    assert any("SapSolver: the solver failed to converge (made up" in note for note in result.notes)
+    assert result.sim_time_s == pytest.approx(0.2, abs=0.01)
+    json.dumps(result.to_json(), allow_nan=False)
