@@ -500,12 +500,27 @@ def test_pregrasp_timeout_with_some_contact_goes_on_with_a_note():
     assert "pregrasp timed out" in m.notes
 
 
+def test_impedance_pregrasp_waits_while_the_commanded_tips_move():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    # state functions are irrelevant under impedance; moving tips are not done
+    for k in range(40):
+        m = run.step(2.0 + 0.01 * k, s=ALL_CONTACT, p=run.at_starts() + 4e-5 * k)
+    assert m.phase == "pregrasp"
+
+
+def test_impedance_pregrasp_ends_when_the_tips_stop_short_of_their_targets():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    run.step(2.0, p=run.at_starts())
+    assert run.step(2.0 + 0.5 * OPTIONS.settle_s, p=run.at_starts()).phase == "pregrasp"
+    assert run.step(2.0 + OPTIONS.settle_s + 0.01, p=run.at_starts()).phase == "grasp"
+
+
 def test_impedance_pregrasp_ends_when_commanded_tips_reach_line_ends():
     run = Run("impedance")
     run.to_pregrasp(1.0)
-    # state functions are irrelevant under impedance; the starts are not the ends
-    run.step(2.0, s=ALL_CONTACT, p=run.at_starts())
-    assert run.step(2.5, s=ALL_CONTACT, p=run.at_starts()).phase == "pregrasp"
+    run.step(2.0, s=ALL_CONTACT, p=run.at_starts() + 1e-3)
     run.step(3.0, p=run.at_ends())
     assert run.step(3.0 + 0.5 * OPTIONS.settle_s, p=run.at_ends()).phase == "pregrasp"
     m = run.step(3.0 + OPTIONS.settle_s + 0.05, p=run.at_ends())

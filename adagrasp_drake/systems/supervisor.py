@@ -9,7 +9,8 @@ Phases (:data:`PHASES`), each with a timeout:
   the lead speed) and on along them. Under the state-function strategies each
   finger stops on touch and holds a small force; the phase ends when every planned finger is in
   contact or missed and has stayed so for ``settle_s``. Under ``impedance`` the fingers go to
-  their planned contacts and the phase ends when every commanded point has arrived.
+  their planned contacts and the phase ends when every commanded point has arrived, or has
+  stopped short (held back by the object) for ``settle_s``.
 * ``estimate`` (adaptive only): the ContactPoseEstimator fits the pose error to the contacts
   (rotating bodies: Δx, Δy; others: first Δθ, then, after the arm has turned, Δx, Δy), and the
   compensation rule (:func:`adagrasp_drake.compensation.decide`) judges what is left of it after
@@ -58,6 +59,8 @@ ARRIVED = 5e-4
 """A commanded fingertip within this of its target has arrived, m."""
 ARM_AT_REST = 0.02
 """Largest arm joint speed at which a finished motion counts as settled, rad/s."""
+STILL_RESOLUTION = 1e-4
+"""Commanded fingertips that stay within this grid (m) for ``settle_s`` have stopped moving."""
 DROP_TIME = 0.1
 """Tactile contact lost this long in lift, hold or shake means the object dropped, s."""
 SHAKE_SPEED = 1.5
@@ -295,9 +298,13 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
         memory = _stable(memory, tuple(int(s[i]) for i in fingers), t)
         complete = all(s[i] in (CONTACT, MISSED) for i in fingers)
     else:
+        # Impedance: done when every commanded point has arrived at its planned contact, or has
+        # stopped short of it (held back by the object) for settle_s.
         arrived = _arrived(m, actions.line_end_tips(memory.lines, memory.probing))
-        memory = _stable(memory, (arrived,), t)
-        complete = arrived
+        tips = np.asarray(m.p_BC_commanded, float).reshape(-1, 3)[fingers]
+        still = tuple(np.round(tips / STILL_RESOLUTION).astype(int).ravel())
+        memory = _stable(memory, (arrived,) if arrived else still, t)
+        complete = True
         touching = int(sum(np.asarray(m.in_contact)[fingers] > 0.5))
     timed_out = t - memory.phase_start > _timeout(options, memory.phase)
     if not ((complete and t - memory.stable_since >= options.settle_s) or timed_out):
