@@ -72,21 +72,21 @@ def grasp_plan_for(scene: Scene) -> GraspPlan:
     """The object's planned grasp, if the arm reaches its palm pose at the scene's nominal object
     pose (and the start pose above it), else the best plan the arm reaches. Raises ValueError
     when there is none."""
-    plant = scene.plant
-    context = plant.CreateDefaultContext()
-    plan = planned_grasp(scene.object_model.name)
-    reachable = palm_reachability(plant, context, scene.X_WO_nominal)
-    if reachable(plan.X_OP):
-        return plan
-    key = (plan.object_name, tuple(scene.config.table_xyz_mm), tuple(scene.config.object_xy_mm),
-           float(scene.config.object_yaw_deg))
-    if key not in _REACHABLE_PLANS:
-        _REACHABLE_PLANS[key] = plan_grasp(scene.object_model, palm_reachable=reachable)
-    return _REACHABLE_PLANS[key]
+    key = (scene.object_model.name, tuple(scene.config.table_xyz_mm),
+           tuple(scene.config.object_xy_mm), float(scene.config.object_yaw_deg))
+    if key not in _PLANS_FOR_PLACEMENT:
+        plan = planned_grasp(scene.object_model.name)
+        reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),
+                                      scene.X_WO_nominal)
+        if not reachable(plan.X_OP):
+            plan = plan_grasp(scene.object_model, palm_reachable=reachable)
+        _PLANS_FOR_PLACEMENT[key] = plan
+    return _PLANS_FOR_PLACEMENT[key]
 
 
-_REACHABLE_PLANS: dict[tuple, GraspPlan] = {}
-"""Arm-reachable plans by (object, table, object placement), computed once per process."""
+_PLANS_FOR_PLACEMENT: dict[tuple, GraspPlan] = {}
+"""The plan used by (object, table, object placement), chosen once per process (the arm's
+inverse kinematics decide it)."""
 
 
 def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
@@ -149,7 +149,7 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
         builder.Connect(sensor.GetOutputPort(name), estimator.GetInputPort(name))
 
     supervisor = builder.AddNamedSystem("supervisor", GraspSupervisor(
-        actions, initial_memory(actions, q_start, approach), strategy, sequence,
+        actions, initial_memory(actions, approach), strategy, sequence,
         rule_for(obj.name), period=SUPERVISOR_PERIOD))
     builder.Connect(plant.get_state_output_port(scene.arm), supervisor.GetInputPort("arm_state"))
     for name in ("done", "goal_id"):

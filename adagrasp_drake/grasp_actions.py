@@ -93,6 +93,8 @@ class GraspActions:
         """(finger, ApproachLine in N_c) of a finger the grasp does not use that touches a face
         the planned contacts leave unseen, so that a pre-grasp determines Δx and Δy of a
         non-rotating body (None: not needed or none reachable)."""
+        self._probe_X_BN = (None if self.probe is None else
+                            plan.X_OP.multiply(hand.FINGER_BASES[self.probe[0]]).inverse())
 
     # --- fingers -----------------------------------------------------------------------------
 
@@ -100,59 +102,46 @@ class GraspActions:
     def planned_lines(self) -> tuple[ApproachLine, ...]:
         return self.simulator.lines
 
+    def _commanded(self, lines, probe: bool) -> list[tuple]:
+        """(finger, line, X_BN, contact force, grasp force, is the probe) of every finger with a
+        line in ``lines`` (one per plan finger), the probe finger last when ``probe``."""
+        entries = [(finger, line, X_BN, contact_force, grasp_force, False)
+                   for finger, line, X_BN, contact_force, grasp_force
+                   in zip(self.fingers, lines, self._X_BN, self.contact_forces, self.grasp_forces)]
+        if probe and self.probe is not None:
+            entries.append((*self.probe, self._probe_X_BN, min(self.contact_forces), 0.0, True))
+        return [entry for entry in entries if entry[1] is not None]
+
     def command(self, mode: str, lines, *, grasp: bool = False, probe: str = "") -> HandCommand:
         """The hand command putting the plan's fingers in ``mode`` on ``lines`` (one per plan
         finger, N_c frame; None: that finger idles). ``retract`` goes back to the open hand at
         the lead speed; ``reach`` and ``grasp`` come to the lines' starts at the lead speed
         too; ``grasp`` adds the grasp forces. ``probe`` is the probe finger's mode ("" : idle)."""
         commands = {}
-        entries = list(zip(self.fingers, lines, self._X_BN, self.contact_forces,
-                           self.grasp_forces))
-        if probe and self.probe is not None:
-            finger, line = self.probe
-            entries.append((finger, line, self._probe_X_BN, min(self.contact_forces), 0.0))
-        for k, (finger, line, X_BN, contact_force, grasp_force) in enumerate(entries):
-            if line is None:
-                continue
-            if k >= len(self.fingers):
-                mode, grasp = probe, False
+        for finger, line, X_BN, contact_force, grasp_force, is_probe in self._commanded(
+                lines, bool(probe)):
+            finger_mode = probe if is_probe else mode
             E, d, I = _base_line(X_BN, line)
-            if mode == "retract":  # back to the open hand, clear of wherever the object is
+            if finger_mode == "retract":  # back to the open hand, clear of wherever the object is
                 I = OPEN_TIP + hand.FINGERTIP_RADIUS * d
-            speed = self._lead_speed if mode == "retract" else self._speed
             commands[finger] = FingerCommand(
-                mode, E=E, d=d, I=I, contact_force=contact_force,
-                grasp_force=grasp_force if grasp else 0.0, speed=speed,
+                finger_mode, E=E, d=d, I=I, contact_force=contact_force,
+                grasp_force=grasp_force if grasp and not is_probe else 0.0,
+                speed=self._lead_speed if finger_mode == "retract" else self._speed,
                 lead_speed=self._lead_speed, overtravel=self._overtravel)
         return HandCommand(commands)
 
-    def _tips(self, lines, probe: bool, end: bool) -> dict[str, np.ndarray]:
-        """Tip centres (B frames) at the lines' starts, or with ``end`` at their expected contacts."""
-        entries = list(zip(self.fingers, lines, self._X_BN))
-        if probe and self.probe is not None:
-            entries.append((*self.probe, self._probe_X_BN))
-        tips = {}
-        for finger, line, X_BN in entries:
-            if line is not None:
-                E, d, I = _base_line(X_BN, line)
-                tips[finger] = (E if end else I) - hand.FINGERTIP_RADIUS * d
-        return tips
-
     def open_tips(self, lines, probe: bool = False) -> dict[str, np.ndarray]:
         """Each commanded finger's tip centre in the open hand (where ``retract`` goes), B (m)."""
-        return {f: OPEN_TIP for f in self._tips(lines, probe, False)}
-
-    def line_start_tips(self, lines, probe: bool = False) -> dict[str, np.ndarray]:
-        """Each commanded finger's tip centre at its line's start, base frame B (m)."""
-        return self._tips(lines, probe, False)
+        return {entry[0]: OPEN_TIP for entry in self._commanded(lines, probe)}
 
     def line_end_tips(self, lines, probe: bool = False) -> dict[str, np.ndarray]:
         """Each commanded finger's tip centre at its expected contact, base frame B (m)."""
-        return self._tips(lines, probe, True)
-
-    @property
-    def _probe_X_BN(self) -> RigidTransform:
-        return self.plan.X_OP.multiply(hand.FINGER_BASES[self.probe[0]]).inverse()
+        tips = {}
+        for finger, line, X_BN, *_ in self._commanded(lines, probe):
+            E, d, _ = _base_line(X_BN, line)
+            tips[finger] = E - hand.FINGERTIP_RADIUS * d
+        return tips
 
     def compensated_lines(self, residual: PoseError) -> tuple[tuple, tuple[str, ...]]:
         """Approach lines replanned for the ``residual`` error in N_c (finger compensation);

@@ -11,7 +11,7 @@ No ``from __future__ import annotations`` here: ``yaml_load_typed`` needs the re
 """
 
 import math
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
 
 import yaml
@@ -28,17 +28,19 @@ pre-grasp (each finger stops and holds a small force on touch), no estimation or
 
 @dataclass
 class PlantOptions:
-    """The MultibodyPlant and where things stand (see :class:`~adagrasp_drake.scene.SceneConfig`).
+    """The MultibodyPlant and where things stand: :class:`~adagrasp_drake.scene.SceneConfig`'s
+    fields and defaults, except the time step.
 
-    ``time_step`` defaults to 2 ms, twice the scene's default: the four paper experiments give the
-    same outcomes and estimates within 0.1 mm at 1 and 2 ms, at half the cost."""
+    ``time_step`` defaults to 2 ms, twice the scene's default: three of the paper experiments
+    (the sphere at (15, -10) mm, the cylinder, the block) gave the same outcomes and estimates
+    within 0.1 mm at 1 and 2 ms, at half the cost."""
 
     time_step: float = 0.002
-    discrete_contact_approximation: str = "sap"
-    contact_model: str = "hydroelastic_with_fallback"
-    table_xyz_mm: list[float] = field(default_factory=lambda: [600.0, 0.0, 0.0])
-    object_xy_mm: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    object_yaw_deg: float = 0.0
+    discrete_contact_approximation: str = SceneConfig.discrete_contact_approximation
+    contact_model: str = SceneConfig.contact_model
+    table_xyz_mm: list[float] = field(default_factory=lambda: SceneConfig().table_xyz_mm)
+    object_xy_mm: list[float] = field(default_factory=lambda: SceneConfig().object_xy_mm)
+    object_yaw_deg: float = SceneConfig.object_yaw_deg
 
 
 @dataclass
@@ -143,11 +145,11 @@ class Scenario:
 
     def validate(self) -> "Scenario":
         """Check every field; return self, or raise ValueError naming the field and its range."""
+        _check_types(asdict(self), Scenario, "")
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got "
                              f"{self.strategy!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not (
-                0 <= self.seed < 2**32):
+        if not 0 <= self.seed < 2**32:
             raise ValueError(f"seed must be an integer in [0, 2^32), got {self.seed!r}")
         for path, value in _numbers(self):
             low, high, unit = _RANGES.get(path, (0.0, math.inf, ""))
@@ -221,34 +223,23 @@ def _is_number(value, kind) -> bool:
 
 
 def _numbers(config, prefix: str = ""):
-    """(dotted path, value) of every number in a (nested) dataclass; lists give one per item.
-    Raises ValueError naming the field for a value that is not of its declared type."""
+    """(dotted path, value) of every number in a (nested) dataclass whose types
+    :func:`_check_types` has passed; lists give one per item; the seed is left out."""
     for f in fields(config):
         value = getattr(config, f.name)
         path = f"{prefix}{f.name}"
-        if is_dataclass(f.type):
-            if not isinstance(value, f.type):
-                raise ValueError(f"{path} must be a mapping of {f.type.__name__} fields, got "
-                                 f"{value!r}")
+        if is_dataclass(value):
             yield from _numbers(value, path + ".")
-        elif f.type == list[float]:
-            if not isinstance(value, list) or not all(_is_number(v, float) for v in value):
-                raise ValueError(f"{path} must be a list of numbers, got {value!r}")
-            for item in value:
-                yield path, item
-        elif f.type in (int, float):
-            if not _is_number(value, f.type):
-                kind = "an integer" if f.type is int else "a number"
-                raise ValueError(f"{path} must be {kind}, got {value!r}")
-            if path != "seed":
-                yield path, value
-        elif f.type is str and not isinstance(value, str):
-            raise ValueError(f"{path} must be a string, got {value!r}")
+        elif isinstance(value, list):
+            yield from ((path, item) for item in value)
+        elif f.type in (int, float) and path != "seed":
+            yield path, value
 
 
 def _check_types(data, schema, prefix: str) -> None:
-    """Raise ValueError naming the first key of the parsed YAML ``data`` that ``schema`` (a
-    dataclass) does not have, or whose value is not of the field's type."""
+    """Raise ValueError naming the first key of ``data`` (parsed YAML, or a scenario as
+    ``dataclasses.asdict`` gives it) that ``schema`` (a dataclass) does not have, or whose value is
+    not of the field's type."""
     where = prefix.rstrip(".") or "the scenario"
     if not isinstance(data, dict):
         raise ValueError(f"{where} must be a mapping (dict) of keys to values, got "

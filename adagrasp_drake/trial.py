@@ -221,11 +221,12 @@ def _collect_log(grasp: GraspDiagram, context) -> TrialLog:
     return TrialLog(t, signals)
 
 
-def _phase_times(memory) -> dict[str, list[tuple[float, float]]]:
-    spans: dict[str, list[tuple[float, float]]] = {}
-    for name, start, end in memory.log:
-        spans.setdefault(name, []).append((start, end))
-    return spans
+def _first_starts(memory) -> dict[str, float]:
+    """When each phase the supervisor went through first began, s."""
+    starts: dict[str, float] = {}
+    for name, start, _ in memory.log:
+        starts.setdefault(name, start)
+    return starts
 
 
 def _object_poses(log: TrialLog) -> list[RigidTransform]:
@@ -245,22 +246,19 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     obj = grasp.scene.object_model
     plant = grasp.scene.plant
     memory = grasp.supervisor.memory(grasp.supervisor.GetMyContextFromRoot(context))
-    spans = _phase_times(memory)
+    starts = _first_starts(memory)
     poses = _object_poses(log)
     com = np.array([X.multiply(obj.p_OCm) for X in poses])
     end_time = float(context.get_time())
 
-    def first_start(name, default):
-        return spans[name][0][0] if name in spans else default
-
-    grasp_start = first_start("grasp", end_time)
-    i0, i1 = 0, _index_at(log, grasp_start)
-    shift = float(np.max(np.linalg.norm(com[i0:i1 + 1, :2] - com[i0, :2], axis=1)))
+    grasp_start = starts.get("grasp", end_time)
+    i1 = _index_at(log, grasp_start)
+    shift = float(np.max(np.linalg.norm(com[:i1 + 1, :2] - com[0, :2], axis=1)))
     z0 = poses[0].rotation().col(2)
     tilt = max(math.acos(float(np.clip(X.rotation().col(2) @ z0, -1.0, 1.0)))
                for X in poses[:i1 + 1])
 
-    lift_start = first_start("lift", end_time)
+    lift_start = starts.get("lift", end_time)
     k0 = _index_at(log, lift_start)
     lift = float(com[-1, 2] - com[k0, 2])
     palm_frame = plant.GetFrameByName("palm_flange")
@@ -271,7 +269,7 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
         X_WP = palm_frame.CalcPoseInWorld(plant_context)
         return X_WP.inverse().multiply(com[k])
 
-    k_hold = _index_at(log, first_start("hold", end_time))
+    k_hold = _index_at(log, starts.get("hold", end_time))
     slip = float(np.linalg.norm(object_in_palm(len(log.t) - 1) - object_in_palm(k_hold)))
     holding = log.t >= grasp_start
     palm_force = float(np.max(log["hand_object_force"][holding, 0], initial=0.0))

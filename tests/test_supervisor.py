@@ -184,7 +184,7 @@ class Run:
         self.strategy = Strategy.named(strategy)
         self.options = options
         self.rule = rule or (SPHERE if self.actions.obj.rotating else BLOCK)
-        self.memory = initial_memory(self.actions, Q_START, APPROACH)
+        self.memory = initial_memory(self.actions, APPROACH)
 
     def measure(self, t, *, arm_goal_id=0, arm_done=False, arm_v=None, s=None, p=None,
                 contact=None, served=0, est=None) -> Measurements:
@@ -1101,7 +1101,7 @@ def _fix_inputs(system, context, *, arm_goal_id=0, arm_done=0, s=None, p=None, c
 
 def _system(memory=None, strategy="adaptive", actions=None, **kwargs):
     actions = actions or FakeActions()
-    memory = memory or initial_memory(actions, Q_START, APPROACH)
+    memory = memory or initial_memory(actions, APPROACH)
     return GraspSupervisor(actions, memory, Strategy.named(strategy), OPTIONS, SPHERE, **kwargs)
 
 

@@ -146,7 +146,7 @@ class Strategy:
         return table[name]
 
 
-def initial_memory(actions, start_q, approach) -> Memory:
+def initial_memory(actions, approach) -> Memory:
     """The memory at t = 0: the approach motion requested, the fingers holding the open hand."""
     return Memory(phase="approach", phase_start=0.0, hand_command=HandCommand(),
                   arm_goal=ArmGoal(1, approach.waypoints, min_duration=approach.duration),
@@ -179,14 +179,13 @@ def _arm(memory: Memory, motion, **changes) -> dict:
                                  **changes), X_WP=motion.X_WP)
 
 
-def _hand(actions, memory: Memory, mode: str, lines=None, *, grasp: bool = False) -> HandCommand:
-    """The hand command for ``mode`` on ``lines`` (default: the memory's); a probe finger
+def _hand(actions, memory: Memory, mode: str, *, grasp: bool = False) -> HandCommand:
+    """The hand command for ``mode`` on the memory's lines; a probe finger
     (adaptive pre-grasps of non-rotating bodies) reaches and retracts with the others and
     retracts when they grasp."""
     probe = ({"reach": "reach", "retract": "retract", "grasp": "retract"}[mode]
              if memory.probing else "")
-    return actions.command(mode, memory.lines if lines is None else lines, grasp=grasp,
-                           probe=probe)
+    return actions.command(mode, memory.lines, grasp=grasp, probe=probe)
 
 
 def _planned(actions, memory: Memory) -> list[int]:
@@ -253,7 +252,7 @@ def advance(memory: Memory, m: Measurements, actions, strategy: Strategy,
                 memory = replace(memory, probing=probing)
                 return _enter(memory, "pregrasp", t, hand_command=_hand(actions, memory, "reach"))
         elif phase in ("pregrasp", "finger_compensation"):
-            return _pregrasp(memory, m, actions, strategy, options, rule)
+            return _pregrasp(memory, m, actions, strategy, options)
         elif phase == "estimate":
             if m.served_request >= memory.request[0]:
                 return _decide(memory, m, actions, options, rule)
@@ -270,16 +269,16 @@ def advance(memory: Memory, m: Measurements, actions, strategy: Strategy,
                 return _enter(memory, "pregrasp", t, hand_command=_hand(actions, memory, "reach"))
         elif phase == "grasp":
             return _grasp(memory, m, actions, options)
-        elif phase in ("lift", "hold", "shake"):
+        elif phase in HOLDING:
             return _holding(memory, m, actions, options)
     except ArmIKError as error:
         return _fail(memory, t, "unreachable", str(error))
     if elapsed > _timeout(options, phase):
-        return _on_timeout(memory, m, actions, strategy)
+        return _on_timeout(memory, m, actions)
     return memory
 
 
-def _on_timeout(memory: Memory, m: Measurements, actions, strategy: Strategy) -> Memory:
+def _on_timeout(memory: Memory, m: Measurements, actions) -> Memory:
     """A phase over its time: fail, except an estimate that never came (grasp as is)."""
     t, phase = m.t, memory.phase
     if phase == "estimate":
@@ -289,7 +288,7 @@ def _on_timeout(memory: Memory, m: Measurements, actions, strategy: Strategy) ->
 
 
 def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
-              options: SequenceOptions, rule) -> Memory:
+              options: SequenceOptions) -> Memory:
     t = m.t
     fingers = _planned(actions, memory)
     s = np.asarray(m.state_function, float)
