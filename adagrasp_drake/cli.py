@@ -1,5 +1,5 @@
-"""The ``adagrasp`` command line: run a ``grasp`` trial, write the ``diagram`` graph, rate a
-grasp's ``robust`` quality under pose uncertainty, ``show`` a scene, list ``objects``, print a
+"""The ``adagrasp`` command line: run a ``grasp`` trial, a success-rate ``campaign`` and its
+``report``, write the ``diagram`` graph, rate a grasp's ``robust`` quality under pose uncertainty, ``show`` a scene, list ``objects``, print a
 ``plan``, draw grasp-quality ``map``s, derive the ``compensation`` table.
 
 Bad input (unknown object or field, out-of-range pose error, unreadable scenario) prints one line
@@ -278,6 +278,43 @@ def _cmd_robust(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from adagrasp_drake.campaign import load_campaign
+    from adagrasp_drake.execution import run_campaign
+
+    config = load_campaign(args.config)
+    store = Path(args.store or f"{Path(args.config).stem}.sqlite")
+    _check_writable("--store", store)
+    run = run_campaign(config, store, backend=args.backend, workers=args.workers,
+                       scheduler=args.scheduler, progress=not args.no_progress,
+                       retry_unfinished=args.retry_unfinished)
+    print(f"{store}: {run.planned} trials planned, {run.already_stored} already stored, "
+          f"{run.ran} run now in {run.wall_time_s:.0f} s ({run.successes} successes, "
+          f"{run.unfinished} did not finish)")
+    print(f"report: adagrasp report {store}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from adagrasp_drake.campaign import config_from_json
+    from adagrasp_drake.report import markdown, summarize, write_report
+    from adagrasp_drake.store import ResultsStore
+
+    with ResultsStore(args.store) as store:
+        rows = store.rows()
+        config = config_from_json(store.config_text) if store.config_text else None
+    if not rows:
+        raise UsageError(f"results store {args.store!r} holds no trials yet")
+    out = Path(args.out) if args.out else Path(args.store).resolve().parent
+    if not out.is_dir():
+        raise UsageError(f"--out: folder {str(out)!r} does not exist")
+    summary = summarize(rows, config)
+    paths = write_report(summary, out, Path(args.store).stem)
+    print(markdown(summary))
+    print("wrote " + ", ".join(str(path) for path in paths))
+    return 0
+
+
 def _cmd_diagram(args: argparse.Namespace) -> int:
     from adagrasp_drake.diagram import write_graph
 
@@ -323,6 +360,26 @@ def _parser() -> argparse.ArgumentParser:
     robust.add_argument("--seed", type=int, default=0, help="seed of the samples")
     robust.add_argument("--json", action="store_true", help="print JSON")
     robust.set_defaults(run=_cmd_robust)
+
+    campaign = commands.add_parser(
+        "campaign", help="run a success-rate campaign into a results store (resumable)")
+    campaign.add_argument("config", help="a campaign YAML file (see diagrams/campaign_*.yaml)")
+    campaign.add_argument("--store", help="SQLite results store (default: CONFIG's name "
+                          "with .sqlite, here); an existing one is resumed")
+    campaign.add_argument("--workers", type=int,
+                          help="trials at once on this machine (default: its cores)")
+    campaign.add_argument("--backend", default="local", help="local (default) or dask")
+    campaign.add_argument("--scheduler", help="the Dask scheduler, tcp://HOST:PORT")
+    campaign.add_argument("--retry-unfinished", action="store_true",
+                          help="run stored errors, timeouts and crashes again")
+    campaign.add_argument("--no-progress", action="store_true", help="no progress bar")
+    campaign.set_defaults(run=_cmd_campaign)
+
+    report = commands.add_parser(
+        "report", help="success rates and statistics of a campaign (Markdown, CSV, PNG)")
+    report.add_argument("store", help="the campaign's SQLite results store")
+    report.add_argument("--out", help="folder for STORE.csv, .md, .png (default: the store's)")
+    report.set_defaults(run=_cmd_report)
 
     graph = commands.add_parser("diagram", help="write the grasp diagram's system graph (DOT)")
     graph.add_argument("--out", default=str(Path("diagrams") / "grasp_diagram.dot"),

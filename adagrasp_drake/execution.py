@@ -1,0 +1,201 @@
+"""Running a campaign's trials: a local pool or a Dask cluster, results committed as they come.
+
+Every trial runs in a process of its own (:mod:`adagrasp_drake.trial_worker`), started by
+:func:`execute`, which never raises: a trial that raises is stored as ``error`` with its message,
+one past the wall-clock limit is stopped and stored as ``timeout``, one whose process dies as
+``crashed``. The backends only decide where :func:`execute` runs: ``local`` runs ``workers`` of
+them at once from threads of this process; ``dask`` submits them to an existing Dask distributed
+cluster (``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the
+rows back here. Either way only this process writes the store, one transaction per trial.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from adagrasp_drake.campaign import CampaignConfig, TrialSpec, plan_trials
+from adagrasp_drake.store import ResultsStore, TrialRow
+from adagrasp_drake.trial_worker import DEFAULT_RUNNER
+
+BACKENDS = ("local", "dask")
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
+            runner: str = DEFAULT_RUNNER) -> TrialRow:
+    """Run ``spec``'s trial in a new process and return its row (never raises)."""
+    started, clock = _now(), time.monotonic()
+    task = json.dumps({"runner": runner, "scenario": json.loads(spec.scenario_json())})
+    status, result, error = "crashed", None, None
+    with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
+        out = Path(folder) / "answer.json"
+        command = [sys.executable, "-m", "adagrasp_drake.trial_worker", str(out), str(os.getpid())]
+        try:
+            process = subprocess.run(command, input=task, capture_output=True, text=True,
+                                     timeout=time_limit_s)
+        except subprocess.TimeoutExpired:
+            status, error = "timeout", f"stopped after the {time_limit_s:g} s wall-clock limit"
+        else:
+            if out.is_file():
+                answer = json.loads(out.read_text())
+                if "result" in answer:
+                    status, result = "done", answer["result"]
+                else:
+                    status, error = "error", answer["error"]
+            else:
+                tail = " ".join(process.stderr.strip().splitlines()[-3:])
+                error = f"the trial process ended with code {process.returncode}: {tail}"
+    return make_row(spec, config_hash, started, time.monotonic() - clock, status, result, error)
+
+
+def make_row(spec: TrialSpec, config_hash: str, started: str, wall_s: float, status: str,
+             result: dict | None, error: str | None) -> TrialRow:
+    """The store row of ``spec`` with the given outcome; a trial that did not finish failed
+    with its status as the reason."""
+    e = spec.scenario.pose_error
+    done = status == "done"
+    return TrialRow(
+        key=spec.key, config_hash=config_hash, object=spec.object, error_range=spec.error_range,
+        trial_index=spec.index, strategy=spec.strategy, seed=spec.scenario.seed,
+        dx_mm=e.dx_mm, dy_mm=e.dy_mm, dtheta_deg=e.dtheta_deg, status=status,
+        success=bool(done and result["success"]),
+        failure_reason=result["failure_reason"] if done else status, error=error, result=result,
+        started_at=started, finished_at=_now(), wall_time_s=round(wall_s, 3),
+        sim_time_s=result["sim_time_s"] if done else None)
+
+
+@dataclass
+class CampaignRun:
+    """What one call of :func:`run_campaign` did."""
+
+    planned: int
+    already_stored: int
+    ran: int
+    successes: int
+    unfinished: int
+    wall_time_s: float
+
+
+def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str = "local",
+                 workers: int | None = None, scheduler: str | None = None,
+                 progress: bool = True, retry_unfinished: bool = False,
+                 runner: str = DEFAULT_RUNNER) -> CampaignRun:
+    """Run the trials of ``config`` that ``store_path`` does not hold yet (see the module
+    docstring). ``retry_unfinished`` first forgets stored errors, timeouts and crashes.
+    Raises ValueError for a bad configuration, backend or worker count, an unreachable
+    scheduler, or a store of another campaign, before anything is written."""
+    config.validate()
+    pool = open_backend(backend, workers, scheduler)
+    specs = plan_trials(config)
+    digest = config.digest()
+    start = time.monotonic()
+    try:
+        with ResultsStore(store_path, config_hash=digest, create=True,
+                          config_text=json.dumps(asdict(config), sort_keys=True)) as store:
+            if retry_unfinished:
+                store.forget(("error", "timeout", "crashed"))
+            stored = store.keys()
+            todo = [s for s in specs if s.key not in stored]
+            bar = _progress(len(specs), len(specs) - len(todo), progress)
+            successes = unfinished = ran = 0
+            try:
+                for row in pool.rows(todo, digest, config.trial_time_limit_s, runner):
+                    store.record(row)
+                    ran += 1
+                    successes += row.success
+                    unfinished += row.status != "done"
+                    bar.update(1)
+                    bar.set_postfix_str(f"success {successes}/{ran}")
+            finally:
+                bar.close()
+    finally:
+        pool.close()
+    return CampaignRun(len(specs), len(specs) - len(todo), len(todo), successes, unfinished,
+                       round(time.monotonic() - start, 3))
+
+
+def _progress(total: int, initial: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="trial", disable=not enabled,
+                dynamic_ncols=True, file=sys.stderr)
+
+
+class LocalPool:
+    """``workers`` trials at once, each from a thread of this process."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+
+    def rows(self, todo: list[TrialSpec], digest: str, limit: float, runner: str):
+        """The rows of the ``todo`` trials, in the order they finish."""
+        if not todo:
+            return
+        with ThreadPoolExecutor(max_workers=self.workers) as pool:
+            futures = [pool.submit(execute, spec, digest, limit, runner) for spec in todo]
+            for future in as_completed(futures):
+                yield future.result()
+
+    def close(self) -> None:
+        pass
+
+
+class DaskCluster:
+    """Trials on an existing Dask distributed cluster; the rows come back to this process."""
+
+    def __init__(self, scheduler: str):
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise ValueError("the dask backend needs the 'dask' extra: "
+                             "pip install 'adagrasp-drake[dask]'") from None
+        try:
+            self.client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as error:
+            raise ValueError(f"--scheduler {scheduler}: no Dask scheduler answered "
+                             f"({' '.join(str(error).split())})") from None
+
+    def rows(self, todo: list[TrialSpec], digest: str, limit: float, runner: str):
+        """The rows of the ``todo`` trials, in the order they finish."""
+        from dask.distributed import as_completed as dask_completed
+
+        futures = {self.client.submit(execute, spec, digest, limit, runner, pure=False): spec
+                   for spec in todo}
+        for future in dask_completed(futures):
+            try:
+                yield future.result()
+            except Exception as error:  # the worker itself died: the trial crashed
+                yield make_row(futures[future], digest, _now(), 0.0, "crashed", None,
+                               f"{type(error).__name__}: {' '.join(str(error).split())}")
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def open_backend(backend: str, workers: int | None, scheduler: str | None):
+    """The :class:`LocalPool` or :class:`DaskCluster` asked for; ValueError naming the option
+    for a bad one (``workers`` defaults to the machine's cores)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "dask":
+        if not scheduler:
+            raise ValueError("--backend dask needs --scheduler tcp://HOST:PORT")
+        return DaskCluster(scheduler)
+    if scheduler:
+        raise ValueError("--scheduler is for --backend dask only")
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise ValueError(f"--workers must be an integer in [1, 256], got {workers!r}")
+    return LocalPool(workers)

@@ -1,0 +1,345 @@
+"""Campaigns: the plan of trials, the results store, the backends, resuming after kill -9, the
+report, and refusing bad configurations.
+
+The real trials run once per module on a tiny campaign (two objects, one small range, one trial
+per cell, both default strategies, a short hold and shake): ``uninterrupted`` is the reference
+that the resumed run and the Dask backend must reproduce, timings aside.
+"""
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from adagrasp_drake import cli
+from adagrasp_drake.campaign import (
+    PAPER_OBJECTS,
+    CampaignConfig,
+    ErrorRange,
+    draw_error,
+    load_campaign,
+    object_ranges,
+    plan_trials,
+)
+from adagrasp_drake.compensation import rule_for
+from adagrasp_drake.execution import execute, run_campaign
+from adagrasp_drake.paths import diagrams_dir
+from adagrasp_drake.report import csv_text, markdown, summarize, write_report
+from adagrasp_drake.store import ResultsStore, StoreMismatch
+
+TESTS = Path(__file__).resolve().parent
+TINY = """\
+objects: [sphere_d72, cuboid_50x50x100]
+strategies: [force_coordination, adaptive]
+trials_per_cell: 1
+seed: 11
+ranges:
+  - {name: small, shift_min_mm: 0, shift_max_mm: 4, angle_max_deg: 3}
+trial_time_limit_s: 600
+scenario:
+  controller: {approach_speed_mm_s: 10.0}
+  sequence: {hold_s: 0.2, shake_mm: 5.0, lift_mm: 40.0}
+"""
+TIMING = ("wall_time_s", "real_time_factor")
+
+
+def _write(folder: Path, text: str = TINY, name: str = "tiny.yaml") -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def _results(store: Path) -> dict:
+    """key -> (status, the result JSON without its timings) of every stored trial."""
+    with ResultsStore(store) as s:
+        return {r.key: (r.status, {k: v for k, v in (r.result or {}).items() if k not in TIMING})
+                for r in s.rows()}
+
+
+# --- the plan -----------------------------------------------------------------------------------
+
+def test_the_paper_campaign_plans_15_objects_3_ranges_6_trials_2_strategies():
+    config = load_campaign(diagrams_dir() / "campaign_paper.yaml")
+    specs = plan_trials(config)
+    assert config.objects == list(PAPER_OBJECTS) and len(specs) == 15 * 3 * 6 * 2
+    assert len({s.key for s in specs}) == len(specs)
+    shapes = {type(__import__("adagrasp_drake.objects").objects.get(n)).__name__
+              for n in config.objects}
+    assert shapes == {"Sphere", "Cylinder", "Cuboid", "Frustum"}
+
+
+def test_every_strategy_meets_the_same_error_and_seed():
+    specs = plan_trials(CampaignConfig(objects=["sphere_d72", "cuboid_50x50x100"],
+                                       strategies=["impedance", "force_coordination", "adaptive"],
+                                       trials_per_cell=2).validate())
+    by_trial = {}
+    for s in specs:
+        by_trial.setdefault((s.object, s.error_range, s.index), set()).add(
+            (s.scenario.pose_error.dx_mm, s.scenario.pose_error.dy_mm,
+             s.scenario.pose_error.dtheta_deg, s.scenario.seed))
+    assert len(by_trial) == 2 * 3 * 2 and all(len(v) == 1 for v in by_trial.values())
+
+
+def test_a_trial_error_depends_on_its_own_coordinates_only():
+    small = CampaignConfig(objects=["cuboid_50x50x100"], trials_per_cell=3, seed=5)
+    large = CampaignConfig(objects=["sphere_d72", "cuboid_50x50x100"], trials_per_cell=4, seed=5)
+    a = {s.key: s.scenario for s in plan_trials(small.validate())}
+    b = {s.key: s.scenario for s in plan_trials(large.validate())}
+    assert a and all(b[k] == v for k, v in a.items())
+    other_seed = {s.key: s.scenario for s in plan_trials(replace(small, seed=6).validate())}
+    assert all(other_seed[k].pose_error != v.pose_error for k, v in a.items()
+               if v.pose_error.dx_mm != 0.0)
+
+
+def test_errors_lie_in_their_range_with_angles_clipped_to_the_symmetry():
+    config = CampaignConfig(objects=["sphere_d72", "cuboid_50x50x100", "prism_s50_h120"],
+                            trials_per_cell=40,
+                            ranges=[ErrorRange("band", 10.0, 20.0, 90.0)]).validate()
+    headings = []
+    for s in plan_trials(config):
+        e = s.scenario.pose_error
+        shift = (e.dx_mm ** 2 + e.dy_mm ** 2) ** 0.5
+        assert 10.0 - 2e-3 <= shift <= 20.0 + 2e-3
+        limit = {"sphere_d72": 0.0, "cuboid_50x50x100": 45.0, "prism_s50_h120": 60.0}[s.object]
+        assert abs(e.dtheta_deg) <= limit
+        headings.append(__import__("math").atan2(e.dy_mm, e.dx_mm))
+    assert min(headings) < -2.5 and max(headings) > 2.5  # directions all round
+    cuboid = [abs(s.scenario.pose_error.dtheta_deg) for s in plan_trials(config)
+              if s.object == "cuboid_50x50x100"]
+    assert max(cuboid) > 30.0
+
+
+def test_default_ranges_follow_the_compensation_rule():
+    rule = rule_for("cuboid_50x50x100")
+    small, medium, large = object_ranges("cuboid_50x50x100", CampaignConfig())
+    assert (small.shift_min_mm, small.shift_max_mm) == (0.0, rule.eps1_mm)
+    assert (medium.shift_min_mm, medium.shift_max_mm) == (rule.eps1_mm, rule.eps2_mm)
+    assert (large.shift_min_mm, large.shift_max_mm) == (rule.eps2_mm, 50.0)
+    assert small.angle_max_deg == rule.theta_eps_deg and large.angle_max_deg == 45.0
+    error, _ = draw_error(CampaignConfig(), "sphere_d72",
+                          object_ranges("sphere_d72", CampaignConfig())[2], 0)
+    assert error.dtheta_deg == 0.0
+    assert (error.dx_mm ** 2 + error.dy_mm ** 2) ** 0.5 > rule_for("sphere_d72").eps2_mm
+
+
+# --- bad configurations -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text, field", [
+    ("objects: [teapot]\n", "objects[0]"),
+    ("objects: []\n", "objects"),
+    ("objects: [sphere_d72, sphere_d72]\n", "objects"),
+    ("objects: sphere_d72\n", "objects"),
+    ("strategies: [grab]\n", "strategies[0]"),
+    ("trials_per_cell: 0\n", "trials_per_cell"),
+    ("trials_per_cell: 2.5\n", "trials_per_cell"),
+    ("seed: -1\n", "seed"),
+    ("trial_time_limit_s: .nan\n", "trial_time_limit_s"),
+    ("ranges: [{name: r, shift_min_mm: 10, shift_max_mm: 5}]\n", "ranges[0] is empty"),
+    ("ranges: [{name: r, shift_min_mm: -1, shift_max_mm: 5}]\n", "ranges[0].shift_min_mm"),
+    ("ranges: [{name: r, shift_min_mm: 0, shift_max_mm: 80}]\n", r"ranges\[0\].shift_max_mm"),
+    ("ranges: [{name: r, shift_max_mm: 5, angle_max_deg: .nan}]\n", "ranges[0].angle_max_deg"),
+    ("ranges: [{name: '', shift_max_mm: 5}]\n", "ranges[0].name"),
+    ("ranges: [{name: r, shift_max_mm: 5, width: 3}]\n", "ranges[0].width"),
+    ("ranges: [{name: a}, {name: a}]\n", "distinct names"),
+    ("colour: red\n", "unknown key colour"),
+    ("scenario: {object: sphere_d40}\n", "scenario.object is set per trial"),
+    ("scenario: {controller: {contact_force_n: 99}}\n", "scenario: controller.contact_force_n"),
+    ("scenario: {sequence: {hold_ss: 1}}\n", "scenario.sequence.hold_ss"),
+    ("objects: [sphere_d72\n", "campaign file"),
+])
+def test_a_bad_campaign_exits_2_naming_the_field_and_writes_no_store(tmp_path, capsys, text,
+                                                                      field):
+    config = _write(tmp_path, text, "bad.yaml")
+    store = tmp_path / "bad.sqlite"
+    assert cli.main(["campaign", str(config), "--store", str(store), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("adagrasp: error: ") and err.count("\n") == 1
+    assert field.replace("\\", "") in err or __import__("re").search(field, err)
+    assert not store.exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--workers", "0"], "--workers"),
+    (["--backend", "ray"], "--backend"),
+    (["--backend", "dask"], "--scheduler"),
+    (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler is for --backend dask"),
+])
+def test_bad_execution_options_exit_2_and_write_no_store(tmp_path, capsys, argv, message):
+    store = tmp_path / "s.sqlite"
+    assert cli.main(["campaign", str(_write(tmp_path)), "--store", str(store), *argv]) == 2
+    assert message in capsys.readouterr().err and not store.exists()
+
+
+# --- the store ----------------------------------------------------------------------------------
+
+def test_a_store_refuses_another_campaign_and_files_that_are_no_store(tmp_path):
+    path = tmp_path / "s.sqlite"
+    ResultsStore(path, config_hash="aaaa", config_text="{}", create=True).close()
+    with pytest.raises(StoreMismatch, match="holds another campaign"):
+        ResultsStore(path, config_hash="bbbb", create=True)
+    junk = tmp_path / "junk.sqlite"
+    junk.write_text("not a database, just text\n" * 100)
+    with pytest.raises(StoreMismatch, match="is not a results store"):
+        ResultsStore(junk, config_hash="aaaa", create=True)
+    with pytest.raises(StoreMismatch, match="does not exist"):
+        ResultsStore(tmp_path / "missing.sqlite")
+
+
+# --- failures inside trials ---------------------------------------------------------------------
+
+def test_a_raising_trial_is_stored_as_error_and_the_others_still_run(tmp_path, monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    config = load_campaign(_write(tmp_path))
+    config = replace(config, strategies=["force_coordination"])
+    store = tmp_path / "s.sqlite"
+    run = run_campaign(config, store, workers=2, progress=False,
+                       runner="campaign_runners:explode_on_cuboids")
+    assert (run.planned, run.ran, run.unfinished) == (2, 2, 1)
+    with ResultsStore(store) as s:
+        rows = {r.object: r for r in s.rows()}
+    cuboid, sphere = rows["cuboid_50x50x100"], rows["sphere_d72"]
+    assert cuboid.status == "error" and cuboid.failure_reason == "error" and not cuboid.success
+    assert cuboid.error == "RuntimeError: injected failure for cuboid_50x50x100"
+    assert sphere.status == "done" and sphere.result["object"] == "sphere_d72"
+    assert sphere.success == sphere.result["success"]
+
+
+def test_a_trial_past_its_time_limit_or_whose_process_dies_is_stored_as_such(tmp_path,
+                                                                            monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    spec = plan_trials(load_campaign(_write(tmp_path)))[0]
+    slow = execute(spec, "hash", time_limit_s=1.0)
+    assert (slow.status, slow.failure_reason, slow.success) == ("timeout", "timeout", False)
+    assert "1 s wall-clock limit" in slow.error and 1.0 <= slow.wall_time_s < 10.0
+    dead = execute(spec, "hash", time_limit_s=60.0, runner="campaign_runners:die")
+    assert (dead.status, dead.failure_reason) == ("crashed", "crashed")
+    assert "ended with code 3" in dead.error
+
+
+# --- real campaigns: the reference, resume after kill -9, the Dask backend ----------------------
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("uninterrupted")
+    config = _write(folder)
+    store = folder / "tiny.sqlite"
+    assert cli.main(["campaign", str(config), "--store", str(store), "--workers", "2",
+                     "--no-progress"]) == 0
+    return store
+
+
+def test_the_campaign_stores_every_planned_trial_once(uninterrupted):
+    planned = {s.key for s in plan_trials(load_campaign(_write(uninterrupted.parent)))}
+    results = _results(uninterrupted)
+    assert set(results) == planned and len(planned) == 4
+    assert all(status == "done" for status, _ in results.values())
+    with sqlite3.connect(uninterrupted) as db:
+        assert db.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM trials").fetchone() == (4, 4)
+        hashes = {h for (h,) in db.execute("SELECT config_hash FROM trials")}
+    assert hashes == {load_campaign(_write(uninterrupted.parent)).digest()}
+
+
+def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupted, tmp_path):
+    config = _write(tmp_path)
+    store = tmp_path / "tiny.sqlite"
+    command = [sys.executable, "-m", "adagrasp_drake.cli", "campaign", str(config), "--store",
+               str(store), "--workers", "1", "--no-progress"]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 600.0
+    try:
+        while not (store.exists() and _count(store) >= 1):
+            assert process.poll() is None, "the campaign ended before it could be killed"
+            assert time.monotonic() < deadline, "no trial finished in 600 s"
+            time.sleep(0.2)
+    finally:
+        os.kill(process.pid, signal.SIGKILL)  # the campaign only: its trial must die with it
+        process.wait()
+    before = _results(store)
+    assert 1 <= len(before) < 4
+    with ResultsStore(store) as s:
+        started = {r.key: r.started_at for r in s.rows()}
+    again = subprocess.run(command[:-3] + ["--workers", "2", "--no-progress"],
+                           capture_output=True, text=True, timeout=900)
+    assert again.returncode == 0, again.stderr
+    assert f"{len(before)} already stored, {4 - len(before)} run now" in again.stdout
+    assert _results(store) == _results(uninterrupted)
+    with ResultsStore(store) as s:
+        assert all(started[r.key] == r.started_at for r in s.rows() if r.key in started)
+
+
+def _count(store: Path) -> int:
+    try:
+        with sqlite3.connect(store, timeout=5.0) as db:
+            return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+    except sqlite3.OperationalError:  # the schema is not there yet
+        return 0
+
+
+def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_path):
+    from dask.distributed import LocalCluster
+
+    store = tmp_path / "dask.sqlite"
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, processes=True) as cluster:
+        run = run_campaign(load_campaign(_write(tmp_path)), store, backend="dask",
+                           scheduler=cluster.scheduler_address, progress=False)
+    assert (run.planned, run.ran) == (4, 4)
+    assert _results(store) == _results(uninterrupted)
+
+
+# --- the report ---------------------------------------------------------------------------------
+
+def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys):
+    assert cli.main(["report", str(uninterrupted), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    with sqlite3.connect(uninterrupted) as db:
+        counts = {(o, r, s): (n, k) for o, r, s, n, k in db.execute(
+            "SELECT object, error_range, strategy, COUNT(*), SUM(success) FROM trials "
+            "GROUP BY object, error_range, strategy")}
+        total = db.execute("SELECT strategy, COUNT(*), SUM(success) FROM trials "
+                           "GROUP BY strategy").fetchall()
+    lines = (tmp_path / "tiny.csv").read_text().splitlines()
+    assert lines[0] == "object,shape,range,strategy,trials,successes,success_rate,unfinished"
+    cells = {tuple(line.split(",")[i] for i in (0, 2, 3)): line.split(",") for line in lines[1:]}
+    for key, (n, k) in counts.items():
+        assert (int(cells[key][4]), int(cells[key][5])) == (n, k)
+        assert f"| {key[0]} | {key[1]} |" in out
+    for strategy, n, k in total:
+        assert (int(cells["all", "all", strategy][4]),
+                int(cells["all", "all", strategy][5])) == (n, k)
+    assert "4 trials stored of the 4 planned." in out
+    assert (tmp_path / "tiny.md").read_text() == out.split("\nwrote ")[0].rstrip("\n") + "\n"
+    assert (tmp_path / "tiny.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_report_of_unfinished_trials_counts_them_as_failures(uninterrupted, tmp_path):
+    from adagrasp_drake.execution import make_row
+
+    with ResultsStore(uninterrupted) as s:
+        rows = s.rows()
+    spec = next(sp for sp in plan_trials(load_campaign(_write(tmp_path)))
+                if sp.key == rows[0].key)
+    lost = make_row(spec, rows[0].config_hash, rows[0].started_at, 2.0, "timeout", None, "slow")
+    summary = summarize([lost] + rows[1:])
+    cell = summary.total(object=spec.object, error_range="small", strategy=spec.strategy)
+    assert (cell.trials, cell.successes, cell.unfinished) == (1, 0, 1)
+    assert "timeout 1" in markdown(summary)
+    assert f"{spec.object},{type(__import__('adagrasp_drake.objects').objects.get(spec.object)).__name__.lower()},small,{spec.strategy},1,0,0.0000,1" in csv_text(summary)
+    write_report(summary, tmp_path, "partial")
+    assert (tmp_path / "partial.png").stat().st_size > 1000
+
+
+def test_a_store_with_no_trials_gives_no_report(tmp_path, capsys):
+    path = tmp_path / "empty.sqlite"
+    ResultsStore(path, config_hash="x", config_text="", create=True).close()
+    assert cli.main(["report", str(path)]) == 2
+    assert "holds no trials" in capsys.readouterr().err
+    assert cli.main(["report", str(tmp_path / "nope.sqlite")]) == 2
