@@ -262,6 +262,10 @@ def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupte
     finally:
         os.kill(process.pid, signal.SIGKILL)  # the campaign only: its trial must die with it
         process.wait()
+    deadline = time.monotonic() + 30.0
+    while _session_members(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _session_members(process.pid), "a trial process outlived its campaign"
     before = _results(store)
     assert 1 <= len(before) < 4
     with ResultsStore(store) as s:
@@ -273,6 +277,19 @@ def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupte
     assert _results(store) == _results(uninterrupted)
     with ResultsStore(store) as s:
         assert all(started[r.key] == r.started_at for r in s.rows() if r.key in started)
+
+
+def _session_members(session: int) -> list[int]:
+    """The live processes of a session (Linux /proc)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[3]) == session and fields[0] != "Z":
+            members.append(int(stat.parent.name))
+    return members
 
 
 def _count(store: Path) -> int:
