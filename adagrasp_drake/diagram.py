@@ -183,7 +183,9 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     for name, log in logs.items():
         log.set_name(f"log_{name}")
 
-    visualization = add_visualization(builder, scene, meshcat) if meshcat is not None else None
+    visualization = (add_visualization(builder, scene, meshcat,
+                                       controller.GetOutputPort("state_function"))
+                     if meshcat is not None else None)
     diagram = builder.Build()
     diagram.set_name("adaptive_grasp")
     return GraspDiagram(scenario, diagram, scene, plan, actions, arm_controller, sensor,
