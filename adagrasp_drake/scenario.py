@@ -1,7 +1,8 @@
 """A grasp trial's scenario: a typed dataclass, read from YAML with ``yaml_load_typed``.
 
 The object, its true pose error (mm, degrees), the strategy, the controllers' gains and forces, the
-tactile sensor's thresholds and noise, the phases' timing, the seed and the plant settings. Every
+tactile sensor's thresholds and noise, the phases' timing, the seed, the plant settings and the
+injected faults (all off by default). Every
 field has a default, so a scenario file names only what differs; an unknown key, a value of the
 wrong type, NaN or a value outside its range raises ``ValueError`` naming the field
 (``controller.contact_force_n``) and the allowed range. Units are in the field names (mm, deg, s,
@@ -16,8 +17,9 @@ from pathlib import Path
 
 import yaml
 
+from adagrasp_drake import hand
 from adagrasp_drake.finger_control import MAX_FINGERTIP_FORCE, ControlGains
-from adagrasp_drake.scene import PoseErrorConfig, SceneConfig
+from adagrasp_drake.scene import PoseErrorConfig, SceneConfig, real_object
 
 STRATEGIES = ("impedance", "force_coordination", "adaptive")
 """``impedance``: fingers go under Cartesian impedance straight to their planned contacts, no
@@ -82,7 +84,12 @@ class ControllerOptions:
 @dataclass
 class TactileOptions:
     """The fingertip sensor: sample period, touch threshold and Gaussian noise, and the
-    joint-encoder noise the estimator's kinematics see."""
+    joint-encoder noise the estimator's kinematics see.
+
+    ``location_sigma_mm`` moves each reported contact point along the skin, ``force_sigma_n`` is
+    added to each reported force (a fingertip touching nothing reads zero); both are drawn from
+    a generator seeded by the scenario's ``seed`` and the sample's number, so a trial repeats
+    exactly."""
 
     period_s: float = 0.002
     on_threshold_n: float = 0.02
@@ -123,6 +130,25 @@ class SequenceOptions:
 
 
 @dataclass
+class FaultOptions:
+    """Faults injected into the simulated hardware and object; the strategy is not told of them.
+
+    ``dead_sensor_fingers``: fingers (of ``thumb, index, middle, ring, little``) whose tactile
+    sensor never reports anything (no contact, no force) although the fingertip really touches.
+    ``stuck_fingers``: fingers whose actuators hold the open hand whatever the controller
+    commands. ``friction_scale``: every contact of the object (fingertips, table) has this many
+    times the friction coefficient the object model states (and the planner and the quality
+    module assume). ``mass_scale``: the object's real mass and inertia are this many times the
+    model's (the planned grasp forces stay those of the model's weight).
+    """
+
+    dead_sensor_fingers: list[str] = field(default_factory=list)
+    stuck_fingers: list[str] = field(default_factory=list)
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+
+
+@dataclass
 class Scenario:
     """One grasp trial (see the module docstring)."""
 
@@ -134,6 +160,7 @@ class Scenario:
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     tactile: TactileOptions = field(default_factory=TactileOptions)
     sequence: SequenceOptions = field(default_factory=SequenceOptions)
+    faults: FaultOptions = field(default_factory=FaultOptions)
 
     def scene_config(self) -> SceneConfig:
         """The plant's :class:`SceneConfig` (validated with the rest by :meth:`validate`)."""
@@ -156,14 +183,22 @@ class Scenario:
             if not math.isfinite(value) or not low <= value <= high:
                 where = f" in [{low:g}, {high:g}]" if math.isfinite(low) else ""
                 raise ValueError(f"{path} must be a finite number{where}{unit}, got {value!r}")
+        for name in ("dead_sensor_fingers", "stuck_fingers"):
+            _check_fingers(f"faults.{name}", getattr(self.faults, name))
         c = self.controller
         if c.off_force_n >= c.on_force_n:
             raise ValueError(f"controller.off_force_n ({c.off_force_n:g} N) must be below "
                              f"controller.on_force_n ({c.on_force_n:g} N)")
         try:
-            self.scene_config().validated()
+            obj, _ = self.scene_config().validated()
         except ValueError as error:
             raise ValueError(_qualified(str(error))) from None
+        try:
+            real_object(obj, mass_scale=self.faults.mass_scale,
+                        friction_scale=self.faults.friction_scale)
+        except ValueError as error:
+            raise ValueError(f"faults.friction_scale {self.faults.friction_scale:g} gives "
+                             f"{self.object} an unreachable friction: {error}") from None
         try:
             self.controller.gains()
         except ValueError as error:
@@ -208,11 +243,23 @@ _RANGES = {
     "sequence.settle_s": (0.0, 5.0, " s"),
     "sequence.grasp_settle_s": (0.0, 10.0, " s"),
     "sequence.max_arm_compensations": (0, 5, ""),
+    "faults.friction_scale": (0.05, 1.0, ""),
+    "faults.mass_scale": (1.0, 20.0, ""),
 }
 """Allowed (low, high, unit) per field; timeouts default to (0.01, 600) s; others [0, inf)."""
 for _name in ("approach", "pregrasp", "estimate", "retract", "arm_compensation",
               "grasp", "lift", "shake"):
     _RANGES[f"sequence.{_name}_timeout_s"] = (0.01, 600.0, " s")
+
+
+def _check_fingers(path: str, names: list[str]) -> None:
+    """Raise ValueError unless ``names`` are distinct finger names of ``hand.FINGERS``."""
+    for name in names:
+        if name not in hand.FINGERS:
+            raise ValueError(f"{path} must list fingers of {', '.join(hand.FINGERS)}, got "
+                             f"{name!r}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{path} names a finger twice: {names!r}")
 
 
 def _is_number(value, kind) -> bool:
@@ -224,13 +271,13 @@ def _is_number(value, kind) -> bool:
 
 def _numbers(config, prefix: str = ""):
     """(dotted path, value) of every number in a (nested) dataclass whose types
-    :func:`_check_types` has passed; lists give one per item; the seed is left out."""
+    :func:`_check_types` has passed; lists of numbers give one per item; the seed is left out."""
     for f in fields(config):
         value = getattr(config, f.name)
         path = f"{prefix}{f.name}"
         if is_dataclass(value):
             yield from _numbers(value, path + ".")
-        elif isinstance(value, list):
+        elif f.type == list[float]:
             yield from ((path, item) for item in value)
         elif f.type in (int, float) and path != "seed":
             yield path, value
@@ -255,6 +302,10 @@ def _check_types(data, schema, prefix: str) -> None:
         elif kind == list[float]:
             if not isinstance(value, list) or not all(_is_number(v, float) for v in value):
                 raise ValueError(f"{path} must be a list of numbers (float), got "
+                                 f"{type(value).__name__} {value!r}")
+        elif kind == list[str]:
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{path} must be a list of names (str), got "
                                  f"{type(value).__name__} {value!r}")
         elif kind in (int, float) and not _is_number(value, kind):
             raise ValueError(f"{path} must be {'an integer (int)' if kind is int else 'a number (float)'}, "

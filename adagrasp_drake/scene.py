@@ -10,7 +10,7 @@ because the simulator must put the object somewhere.
 
 import math
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -138,10 +138,11 @@ def _plant_config(config: SceneConfig) -> MultibodyPlantConfig:
 
 
 def _add_object(parser: Parser, obj: objects.ObjectModel) -> ModelInstanceIndex:
-    if any(o.name == obj.name for o in objects.catalog()):
+    if obj in objects.catalog():
         return parser.AddModels(url=f"package://{PACKAGE_NAME}/objects/{obj.name}.sdf")[0]
-    # A parsed-from-name object outside the catalog: write its model where the parser can read
-    # the mesh next to the SDF. It stays in the temp folder: Meshcat reads the mesh when it draws.
+    # An object outside the catalog (parsed from its name, or a catalog object's real twin with
+    # faults): write its model where the parser can read the mesh next to the SDF. It stays in
+    # the temp folder: Meshcat reads the mesh when it draws.
     folder = Path(tempfile.mkdtemp(prefix="adagrasp_object_"))
     objects.write_model_files(folder, [obj])
     return parser.AddModels(str(folder / f"{obj.name}.sdf"))[0]
@@ -158,13 +159,30 @@ def _set_table_friction(plant: MultibodyPlant, scene_graph: SceneGraph,
         scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
-def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = True) -> Scene:
+def real_object(obj: objects.ObjectModel, *, mass_scale: float = 1.0,
+                friction_scale: float = 1.0) -> objects.ObjectModel:
+    """The object the plant simulates for the model ``obj``: its density (so its mass and inertia)
+    times ``mass_scale`` and both its friction coefficients (fingertip, table) times
+    ``friction_scale``; ``obj`` itself when both are 1. Raises ValueError (naming the field) for
+    coefficients the contact pairs cannot reach."""
+    if mass_scale == 1.0 and friction_scale == 1.0:
+        return obj
+    return replace(obj, density=obj.density * mass_scale,
+                   friction_fingertip=obj.friction_fingertip * friction_scale,
+                   friction_table=obj.friction_table * friction_scale)
+
+
+def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = True,
+              mass_scale: float = 1.0, friction_scale: float = 1.0) -> Scene:
     """Add the finalized plant and scene graph of ``config`` to ``builder``.
 
     ``robot=False`` leaves out the arm and hand (a table-and-object scene, used to test how
-    objects rest). Raises ``ValueError`` for any invalid field of ``config``.
+    objects rest). ``mass_scale`` and ``friction_scale`` make the simulated object differ from
+    its model (:func:`real_object`); the scene's ``object_model`` stays the model, the one the
+    strategy knows. Raises ``ValueError`` for any invalid field of ``config``.
     """
     obj, error = config.validated()
+    simulated = real_object(obj, mass_scale=mass_scale, friction_scale=friction_scale)
     plant, scene_graph = AddMultibodyPlant(_plant_config(config), builder)
     plant.SetUseSampledOutputPorts(False)
     parser = make_parser(plant)
@@ -180,9 +198,9 @@ def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = Tru
     table = parser.AddModels(url=TABLE_URL)[0]
     X_WT = RigidTransform(np.asarray(config.table_xyz_mm, dtype=float) / 1000.0)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table_top", table), X_WT)
-    _set_table_friction(plant, scene_graph, table, contact.table_geometry_friction(obj))
+    _set_table_friction(plant, scene_graph, table, contact.table_geometry_friction(simulated))
 
-    object_instance = _add_object(parser, obj)
+    object_instance = _add_object(parser, simulated)
     plant.Finalize()
 
     X_TO_nominal = RigidTransform(

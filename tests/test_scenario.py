@@ -26,6 +26,7 @@ from adagrasp_drake.scenario import (
     _RANGES,
     STRATEGIES,
     ControllerOptions,
+    FaultOptions,
     PlantOptions,
     Scenario,
     _numbers,
@@ -168,6 +169,39 @@ MALFORMED = [
     ("arm-compensations-too-many", "sequence: {max_arm_compensations: 6}\n",
      ["sequence.max_arm_compensations", "[0, 5]"]),
     ("lift-zero", "sequence: {lift_mm: 0}\n", ["sequence.lift_mm"]),
+    # faults
+    ("unknown-fault-key", "faults: {broken_fingers: [thumb]}\n", ["faults.broken_fingers", "unknown"]),
+    ("unicode-fault-key", "faults: {stück_fingers: [thumb]}\n", ["faults.stück_fingers", "unknown"]),
+    ("unknown-stuck-finger", "faults: {stuck_fingers: [pinky]}\n",
+     ["faults.stuck_fingers", "'pinky'", "thumb, index, middle, ring, little"]),
+    ("unicode-dead-finger", "faults: {dead_sensor_fingers: [拇指]}\n",
+     ["faults.dead_sensor_fingers", "'拇指'", "thumb, index, middle, ring, little"]),
+    ("capitalised-finger", "faults: {stuck_fingers: [Thumb]}\n", ["faults.stuck_fingers", "'Thumb'"]),
+    ("finger-twice", "faults: {dead_sensor_fingers: [ring, ring]}\n",
+     ["faults.dead_sensor_fingers", "twice"]),
+    ("string-for-finger-list", "faults: {stuck_fingers: thumb}\n",
+     ["faults.stuck_fingers", "list of names", "str"]),
+    ("number-in-finger-list", "faults: {dead_sensor_fingers: [1]}\n",
+     ["faults.dead_sensor_fingers", "list of names"]),
+    ("null-finger-list", "faults: {stuck_fingers: null}\n", ["faults.stuck_fingers", "None"]),
+    ("friction-scale-zero", "faults: {friction_scale: 0}\n",
+     ["faults.friction_scale", "[0.05, 1]", "0"]),
+    ("friction-scale-above-nominal", "faults: {friction_scale: 1.5}\n",
+     ["faults.friction_scale", "[0.05, 1]", "1.5"]),
+    ("friction-scale-nan", "faults: {friction_scale: .nan}\n", ["faults.friction_scale", "finite"]),
+    ("mass-scale-below-nominal", "faults: {mass_scale: 0.5}\n", ["faults.mass_scale", "[1, 20]"]),
+    ("mass-scale-extreme", "faults: {mass_scale: 1.0e+300}\n", ["faults.mass_scale", "1e+300"]),
+    ("mass-scale-string", "faults: {mass_scale: heavy}\n", ["faults.mass_scale", "float", "heavy"]),
+    ("faults-section-a-list", "faults: [thumb]\n", ["faults", "dict", "list"]),
+    # missing values, extreme values, unicode elsewhere
+    ("object-without-value", "object:\n", ["object", "str", "None"]),
+    ("empty-object-name", "object: ''\n", ["object", "catalog"]),
+    ("unicode-strategy", "strategy: adaptivé\n", ["strategy", "adaptivé"]),
+    ("table-xyz-empty", "plant: {table_xyz_mm: []}\n", ["plant.table_xyz_mm", "3 finite number"]),
+    ("object-xy-one-number", "plant: {object_xy_mm: [5]}\n", ["plant.object_xy_mm"]),
+    ("contact-force-extreme", "controller: {contact_force_n: 1.0e+308}\n",
+     ["controller.contact_force_n", "[0.01, 2] N", "1e+308"]),
+    ("dx-extreme", "pose_error: {dx_mm: -1.0e+300}\n", ["pose_error.dx_mm", "workspace"]),
     # files that are not a mapping of sections
     ("root-is-a-list", "- object\n- sphere_d72\n", ["root", "dict"]),
     ("root-is-a-scalar", "sphere_d72\n", ["root", "dict"]),
@@ -562,6 +596,8 @@ def test_dumped_scenario_loads_back_equal(tmp_path):
     original = Scenario(object="cuboid_40x40x160", strategy="impedance", seed=7,
                         pose_error=PoseErrorConfig(1.0, 2.0, -20.0))
     original.tactile.force_sigma_n = 0.01
+    original.faults = FaultOptions(dead_sensor_fingers=["thumb"], stuck_fingers=["ring", "little"],
+                                   friction_scale=0.5, mass_scale=2.0)
     path = tmp_path / "dump.yaml"
     path.write_text(yaml_dump_typed(original))
     assert load_scenario(path) == original

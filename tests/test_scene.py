@@ -70,6 +70,26 @@ def test_drake_combines_geometry_frictions_into_the_objects_own(name):
     assert isinstance(inspector.maybe_get_hydroelastic_mesh(tip_geometry), VolumeMesh)
 
 
+def test_a_heavier_slipperier_object_is_simulated_while_the_scene_keeps_the_model():
+    scene = add_scene(DiagramBuilder(), SceneConfig(object="block_31x62x100"), mass_scale=3.0,
+                      friction_scale=0.4)
+    plant, model = scene.plant, objects.get("block_31x62x100")
+    assert scene.object_model is model
+    body = scene.object_body
+    assert body.default_mass() == pytest.approx(3.0 * model.mass)
+    inertia = body.default_rotational_inertia().CopyToFullMatrix3()
+    I_Bo = model.I_Cm + model.mass * (np.dot(model.p_OCm, model.p_OCm) * np.eye(3)
+                                      - np.outer(model.p_OCm, model.p_OCm))
+    assert inertia == pytest.approx(3.0 * I_Bo)
+    mu_object = _friction(scene, body)
+    mu_table = _friction(scene, plant.GetBodyByName("table", scene.table))
+    mu_tip = _friction(scene, plant.GetBodyByName("index_fingertip"))
+    assert contact.combined_friction(mu_object, mu_tip) == pytest.approx(
+        0.4 * model.friction_fingertip)
+    assert contact.combined_friction(mu_object, mu_table) == pytest.approx(
+        0.4 * model.friction_table)
+
+
 def test_object_starts_at_its_true_pose(holding):
     scene = add_scene(DiagramBuilder(), SceneConfig(object="cuboid_40x60x200"))
     context = scene.plant.CreateDefaultContext()
