@@ -12,7 +12,12 @@
 * ``VectorLogSink`` s of the signals a trial is judged and plotted by;
 * on request, Meshcat.
 
-The strategies share this one stack; a baseline only switches parts off.
+The strategies share this one stack; a baseline only switches parts off. The scenario's faults
+change the simulated hardware and object only: the plant's object is the model's real twin
+(mass and friction scaled, :func:`~adagrasp_drake.scene.real_object`), dead sensors read zero
+in the tactile sensor, and a ``stuck_actuators`` system between the finger controller and the
+plant holds stuck fingers' joints at the open hand. The strategy's systems are built from the
+nominal object and are not told.
 """
 
 from __future__ import annotations
@@ -25,12 +30,17 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from adagrasp_drake import hand
 from adagrasp_drake.arm_ik import ArmIKError, palm_reachability
 from adagrasp_drake.compensation import rule_for
 from adagrasp_drake.grasp_actions import GraspActions
 from adagrasp_drake.planning import GraspPlan, plan_grasp, planned_grasp
 from adagrasp_drake.pose import PoseError
-from adagrasp_drake.robot import add_gravity_feedforward, set_default_joint_positions
+from adagrasp_drake.robot import (
+    add_gravity_feedforward,
+    add_stuck_actuators,
+    set_default_joint_positions,
+)
 from adagrasp_drake.scenario import Scenario
 from adagrasp_drake.scene import ARM_JOINTS, Scene, add_scene
 from adagrasp_drake.systems.arm_controller import ArmController
@@ -97,7 +107,9 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     """
     scenario.validate()
     builder = DiagramBuilder()
-    scene = add_scene(builder, scenario.scene_config())
+    faults = scenario.faults
+    scene = add_scene(builder, scenario.scene_config(), mass_scale=faults.mass_scale,
+                      friction_scale=faults.friction_scale)
     plant = scene.plant
     obj = scene.object_model
     plan = grasp_plan_for(scene)
@@ -118,7 +130,8 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     except ArmIKError as error:
         raise ValueError(f"object {obj.name}: the arm cannot bring the hand to the planned "
                          f"pre-grasp pose here: {error}") from None
-    set_default_joint_positions(plant, actions.open_hand())
+    open_hand = actions.open_hand()
+    set_default_joint_positions(plant, open_hand)
     set_default_joint_positions(plant, dict(zip(ARM_JOINTS, map(float, q_start))))
     add_gravity_feedforward(builder, scene)
 
@@ -131,14 +144,18 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     sensor = builder.AddNamedSystem("tactile_sensor", TactileSensor(
         plant, scene.scene_graph, [scene.object_body], period=t.period_s,
         noise=TactileNoise(t.location_sigma_mm / 1000.0, t.force_sigma_n, scenario.seed),
-        on_threshold=t.on_threshold_n))
+        on_threshold=t.on_threshold_n, dead_fingers=faults.dead_sensor_fingers))
     connect_tactile_sensor(builder, plant, sensor)
 
     strategy = Strategy.named(scenario.strategy)
     controller = builder.AddNamedSystem("finger_controller", HybridFingerController(
         plant, scene.hand, period=c.period_s, gains=c.gains(),
         impedance_only=not strategy.coordinated))
-    connect_finger_controller(builder, plant, scene.hand, controller, sensor)
+    stuck = {joint: open_hand[joint] for finger in faults.stuck_fingers
+             for joint in hand.FingerNames(finger).actuated_joints}
+    connect_finger_controller(builder, plant, scene.hand, controller, sensor,
+                              add_stuck_actuators(builder, plant, scene.hand, stuck)
+                              if stuck else None)
 
     estimator = builder.AddNamedSystem("pose_estimator", ContactPoseEstimator(
         plant, scene.arm, scene.hand, obj, scene.X_WO_nominal, period=ESTIMATOR_PERIOD,

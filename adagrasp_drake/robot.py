@@ -3,7 +3,9 @@
 The arm's and the hand's actuators carry Drake's implicit PD gains (the position loop); their
 desired state comes through ``plant.get_desired_state_input_port(model)``. On top of PD, each actuator
 receives the torque that balances gravity at the measured configuration, so the robot holds a
-commanded pose from the first instant instead of sagging until the PD error builds up.
+commanded pose from the first instant instead of sagging until the PD error builds up. A stuck
+actuator (an injected fault) sits in the same path: its position loop keeps its joint where it
+started, whatever the controller asks.
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+from pydrake.systems.framework import DiagramBuilder, InputPort
+from pydrake.systems.primitives import AffineSystem, ConstantVectorSource, MatrixGain
 
 from adagrasp_drake import hand
 from adagrasp_drake.scene import Scene, actuated_joint_names
@@ -76,6 +78,40 @@ def desired_state(plant: MultibodyPlant, model: ModelInstanceIndex,
         raise ValueError(f"joint positions: missing {missing}, unknown {unknown}; expected {names}")
     q = np.array([float(positions[n]) for n in names])
     return np.concatenate([q, np.zeros_like(q)])
+
+
+def held_joints_map(plant: MultibodyPlant, model: ModelInstanceIndex,
+                    held: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """``(D, y0)`` of the map ``x_d' = D x_d + y0`` of ``model``'s desired state that passes every
+    actuated joint through except those in ``held`` (joint name -> angle, rad), whose desired angle
+    stays at that angle and desired speed at 0. Raises ValueError naming a joint that is not an
+    actuated joint of the model."""
+    names = actuated_joint_names(plant, model)
+    unknown = [n for n in held if n not in names]
+    if unknown:
+        raise ValueError(f"held joints: unknown {unknown}; expected some of {names}")
+    n = len(names)
+    passed = np.ones(2 * n)
+    y0 = np.zeros(2 * n)
+    for name, angle in held.items():
+        i = names.index(name)
+        passed[[i, n + i]] = 0.0
+        y0[i] = float(angle)
+    return np.diag(passed), y0
+
+
+def add_stuck_actuators(builder: DiagramBuilder, plant: MultibodyPlant,
+                        model: ModelInstanceIndex, held: Mapping[str, float]) -> InputPort:
+    """Feed ``model``'s desired-state input through :func:`held_joints_map` (a stateless
+    ``AffineSystem`` named ``stuck_actuators``); return the input port that the commanded desired
+    state must now be connected to."""
+    D, y0 = held_joints_map(plant, model, held)
+    size = len(y0)
+    system = builder.AddNamedSystem("stuck_actuators", AffineSystem(
+        A=np.zeros((0, 0)), B=np.zeros((0, size)), f0=np.zeros(0), C=np.zeros((size, 0)),
+        D=D, y0=y0))
+    builder.Connect(system.get_output_port(), plant.get_desired_state_input_port(model))
+    return system.get_input_port()
 
 
 def add_position_hold(builder: DiagramBuilder, scene: Scene, arm_q: Mapping[str, float],

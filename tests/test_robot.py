@@ -6,7 +6,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
 from adagrasp_drake.arm_ik import ArmIKError, palm_over_object, solve_palm_pose
-from adagrasp_drake.robot import desired_state, gravity_feedforward_matrix
+from adagrasp_drake.robot import desired_state, gravity_feedforward_matrix, held_joints_map
 from adagrasp_drake.scene import SceneConfig, actuated_joint_names, add_scene, finger_joint_names
 
 
@@ -42,6 +42,25 @@ def test_desired_state_follows_the_ports_joint_order_and_rejects_unknown_joints(
         desired_state(plant, scene.hand, {names[0]: 0.0})
     with pytest.raises(ValueError, match="thumb_distal"):
         desired_state(plant, scene.hand, dict(q, thumb_distal=0.0))
+
+
+def test_held_joints_keep_their_angle_and_zero_speed_and_the_others_pass(scene):
+    plant = scene.plant
+    names = actuated_joint_names(plant, scene.hand)
+    D, y0 = held_joints_map(plant, scene.hand, {"ring_proximal": 0.03, "ring_middle": 0.04})
+    commanded = np.arange(1.0, 31.0)
+    out = D @ commanded + y0
+    n = len(names)
+    for i, name in enumerate(names):
+        if name in ("ring_proximal", "ring_middle"):
+            assert out[i] == {"ring_proximal": 0.03, "ring_middle": 0.04}[name]
+            assert out[n + i] == 0.0
+        else:
+            assert out[i] == commanded[i] and out[n + i] == commanded[n + i]
+    D, y0 = held_joints_map(plant, scene.hand, {})
+    assert np.array_equal(D, np.eye(2 * n)) and not y0.any()
+    with pytest.raises(ValueError, match="ring_distal"):
+        held_joints_map(plant, scene.hand, {"ring_distal": 0.0})
 
 
 def test_arm_ik_puts_the_palm_at_the_requested_pose(scene):

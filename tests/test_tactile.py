@@ -13,7 +13,12 @@ from pydrake.trajectories import PiecewisePolynomial
 from adagrasp_drake import hand
 from adagrasp_drake.paths import make_parser
 from adagrasp_drake.robot import add_gravity_feedforward, desired_state, set_default_joint_positions
-from adagrasp_drake.systems.tactile import TactileNoise, TactileSensor, connect_tactile_sensor
+from adagrasp_drake.systems.tactile import (
+    FINGER_FIELDS,
+    TactileNoise,
+    TactileSensor,
+    connect_tactile_sensor,
+)
 
 PALM_HEIGHT = 0.2135
 """Palm origin above the table top (m), fingers down: the middle fingertip at (0, 0.3, 0.3) rad
@@ -147,36 +152,53 @@ def test_pressing_only_the_table_is_no_object_contact(pressed):
     assert out["other_force"][hand.FINGERS.index("index")] == 0.0
 
 
-def test_fixed_inputs_give_the_same_reading_and_noise_is_seeded(pressed):
+def _reading(pressed, **sensor_options) -> dict[str, np.ndarray]:
+    """One update of a new TactileSensor (``sensor_options``) on the pressed scene's inputs."""
     plant, scene_graph, diagram, sensor, block, context = pressed
     plant_context = plant.GetMyContextFromRoot(context)
     results = plant.get_contact_results_output_port().Eval(plant_context)
     poses = plant.get_body_poses_output_port().Eval(plant_context)
+    system = TactileSensor(plant, scene_graph, [block], **sensor_options)
+    system_context = system.CreateDefaultContext()
+    system.GetInputPort("contact_results").FixValue(system_context, AbstractValue.Make(results))
+    system.GetInputPort("body_poses").FixValue(system_context, AbstractValue.Make(poses))
+    system_context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(system_context))
+    return {name: system.GetOutputPort(name).Eval(system_context).copy()
+            for name, _ in FINGER_FIELDS}
 
-    def reading(noise):
-        system = TactileSensor(plant, scene_graph, [block], noise=noise)
-        system_context = system.CreateDefaultContext()
-        system.GetInputPort("contact_results").FixValue(system_context,
-                                                       AbstractValue.Make(results))
-        system.GetInputPort("body_poses").FixValue(system_context, AbstractValue.Make(poses))
-        updated = system.EvalUniquePeriodicDiscreteUpdate(system_context)
-        system_context.SetDiscreteState(updated)
-        return {n: system.GetOutputPort(n).Eval(system_context).copy()
-                for n in ("in_contact", "p_FC", "normal_force")}
 
-    live = _outputs(sensor, context)
-    exact = reading(TactileNoise())
+def test_fixed_inputs_give_the_same_reading_and_noise_is_seeded(pressed):
+    live = _outputs(pressed[3], pressed[5])
+    exact = _reading(pressed, noise=TactileNoise())
     assert np.allclose(exact["normal_force"], live["normal_force"], rtol=1e-9, atol=1e-12)
     noisy = TactileNoise(location_sigma=0.002, force_sigma=0.1, seed=7)
-    first, second = reading(noisy), reading(noisy)
-    assert np.array_equal(first["p_FC"], second["p_FC"])
+    first, second = _reading(pressed, noise=noisy), _reading(pressed, noise=noisy)
+    for name in first:
+        assert np.array_equal(first[name], second[name]), name
     index = hand.FINGERS.index("index")
     step = first["p_FC"][3 * index:3 * index + 3] - exact["p_FC"][3 * index:3 * index + 3]
     assert 0.0 < np.linalg.norm(step) < 0.02
     normal = live["n_F"][3 * index:3 * index + 3]
     assert abs(step @ normal) < 1e-12  # location noise lies along the skin
-    other = reading(TactileNoise(location_sigma=0.002, force_sigma=0.1, seed=8))
+    force_error = first["normal_force"][index] - exact["normal_force"][index]
+    assert 0.0 < abs(force_error) < 0.5
+    other = _reading(pressed, noise=TactileNoise(location_sigma=0.002, force_sigma=0.1, seed=8))
     assert not np.array_equal(first["p_FC"], other["p_FC"])
+    assert first["normal_force"][index] != other["normal_force"][index]
+
+
+def test_a_dead_sensor_reports_nothing_while_the_others_read_as_before(pressed):
+    live = _reading(pressed)
+    dead = _reading(pressed, dead_fingers=("index",))
+    index = hand.FINGERS.index("index")
+    assert live["in_contact"][index] == 1.0 and live["normal_force"][index] > 0.5
+    for name, width in FINGER_FIELDS:
+        rows = dead[name].reshape(len(hand.FINGERS), width)
+        assert not rows[index].any(), name
+        others = np.delete(np.arange(len(hand.FINGERS)), index)
+        assert np.array_equal(rows[others], live[name].reshape(-1, width)[others]), name
+    with pytest.raises(ValueError, match="dead_fingers"):
+        _reading(pressed, dead_fingers=("pinky",))
 
 
 def test_bad_noise_and_period_are_rejected():

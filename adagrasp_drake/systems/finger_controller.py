@@ -162,8 +162,9 @@ class HybridFingerController(LeafSystem):
 
 
 def connect_finger_controller(builder, plant: MultibodyPlant, hand_model, controller,
-                              tactile_sensor) -> None:
-    """Wire the plant's hand state, the sensor's normal forces and the desired-state output.
+                              tactile_sensor, desired_state_input=None) -> None:
+    """Wire the plant's hand state, the sensor's normal forces and the desired-state output (into
+    ``desired_state_input``, by default the plant's desired-state input of the hand).
 
     Raises ValueError if ``tactile_sensor`` does not measure the five fingers in ``hand.FINGERS``
     order (the controller reads its ``normal_force`` by that order).
@@ -174,5 +175,6 @@ def connect_finger_controller(builder, plant: MultibodyPlant, hand_model, contro
     builder.Connect(plant.get_state_output_port(hand_model), controller.GetInputPort("hand_state"))
     builder.Connect(tactile_sensor.GetOutputPort("normal_force"),
                     controller.GetInputPort("normal_force"))
-    builder.Connect(controller.GetOutputPort("desired_state"),
-                    plant.get_desired_state_input_port(hand_model))
+    if desired_state_input is None:
+        desired_state_input = plant.get_desired_state_input_port(hand_model)
+    builder.Connect(controller.GetOutputPort("desired_state"), desired_state_input)

@@ -8,7 +8,8 @@ fingertip capsule's axis towards the contact point, as a tactile fingertip of kn
 it; not the force direction, which friction tilts), the normal force and the total force. Forces from anything but
 the object (table, another object) are reported apart, as is the force the object receives from
 hand bodies other than the fingertips (palm, finger links). Measurements are discrete state,
-refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give.
+refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give. A dead
+fingertip sensor (an injected fault) reads zero in every field, whatever its fingertip touches.
 """
 
 from __future__ import annotations
@@ -223,18 +224,26 @@ class TactileSensor(LeafSystem):
     unit, pointing from the object into the fingertip), ``f_F`` (3 each, N, force on the
     fingertip), ``normal_force`` (N, ``f·n``, positive when pressing), ``total_force`` (N),
     ``other_force`` (N, from anything but the object); and ``hand_object_force`` (1, N, the
-    object's contact force from palm and finger links).
+    object's contact force from palm and finger links). The fingers in ``dead_fingers`` report
+    zeros. Raises ValueError for a bad period or threshold, or a dead finger not in ``fingers``.
     """
 
     def __init__(self, plant: MultibodyPlant, scene_graph: SceneGraph, object_bodies, *,
                  fingers=hand.FINGERS, period: float = 0.002, noise: TactileNoise = TactileNoise(),
-                 on_threshold: float = 0.05):
+                 on_threshold: float = 0.05, dead_fingers=()):
         super().__init__()
         if not np.isfinite(period) or period <= 0:
             raise ValueError(f"tactile period must be > 0 s, got {period!r}")
         if not np.isfinite(on_threshold) or on_threshold < 0:
             raise ValueError(f"tactile on_threshold must be >= 0 N, got {on_threshold!r}")
         self._fingers = tuple(fingers)
+        unknown = [f for f in dead_fingers if f not in self._fingers]
+        if unknown:
+            raise ValueError(f"tactile dead_fingers must be among {self._fingers}, got {unknown}")
+        self._dead = np.zeros(len(self._fingers) * _PER_FINGER + 1, dtype=bool)
+        for finger in dead_fingers:
+            i = self._fingers.index(finger)
+            self._dead[i * _PER_FINGER:(i + 1) * _PER_FINGER] = True
         self._kinds = _Kinds(plant, scene_graph, self._fingers, object_bodies)
         self._noise = noise
         self._on_threshold = on_threshold
@@ -278,6 +287,7 @@ class TactileSensor(LeafSystem):
         rng = np.random.default_rng([self._noise.seed, step])
         reading = measure(self._contact_port.Eval(context), X_WF, self._kinds, self._noise, rng,
                           self._on_threshold)
+        reading[self._dead] = 0.0
         state.get_mutable_vector(self._state).SetFromVector(np.append(reading, step + 1))
 
 
