@@ -17,14 +17,15 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
-from adagrasp_drake import hand
+from adagrasp_drake import forces, hand
 from adagrasp_drake.arm_ik import solve_palm_pose
 from adagrasp_drake.arm_motion import straight_palm_waypoints
 from adagrasp_drake.finger_control import MAX_FINGERTIP_FORCE, FingerCommand, default_contact_force
+from adagrasp_drake.forces import GraspForceError
 from adagrasp_drake.grasp_simulation import ApproachLine, GraspSimulator
 from adagrasp_drake.kinematics import FINGER, reachable_many
 from adagrasp_drake.objects import ObjectModel
-from adagrasp_drake.planning import GraspPlan, inside_a_face
+from adagrasp_drake.planning import GraspPlan, grasp_quality, inside_a_face
 from adagrasp_drake.pose import PoseError
 from adagrasp_drake.scene import ARM_JOINTS
 from adagrasp_drake.systems.finger_controller import HandCommand
@@ -56,6 +57,47 @@ class Motion:
     duration: float = 0.0
 
 
+@dataclass(frozen=True)
+class RemainingGrasp:
+    """What is left of a grasp when some fingers drop out: the Q-distance ``dq`` of the others'
+    expected contacts (inf for fewer than two) and their commanded grasp forces (N, one per plan
+    finger, 0 for those out; None when no forces within the fingertip limit hold the object)."""
+
+    dq: float
+    grasp_forces: tuple[float, ...] | None
+
+
+def commanded_grasp_force(force: float, scale: float, minimum: float) -> float:
+    """A planned grasp force (N) as commanded: times ``scale``, at least ``minimum`` (N), at most
+    the fingertip limit."""
+    return float(np.clip(scale * force, minimum, MAX_FINGERTIP_FORCE))
+
+
+def remaining_grasp(obj: ObjectModel, fingers, lines, dropped, *, grasp_force_scale: float,
+                    min_grasp_force: float) -> RemainingGrasp:
+    """The :class:`RemainingGrasp` of the plan fingers ``fingers`` on their approach ``lines``
+    (one per finger, N_c frame; None: no line) without the fingers in ``dropped``: the quality of
+    the expected contacts ``E`` with inward normals ``d`` under the model's friction, and the
+    force distribution (:func:`adagrasp_drake.forces.grasp_forces`) holding the model's weight
+    with them, scaled and bounded as the planned forces are."""
+    kept = [i for i, (f, line) in enumerate(zip(fingers, lines))
+            if line is not None and f not in dropped]
+    if len(kept) < 2:
+        return RemainingGrasp(math.inf, None)
+    points = np.array([lines[i].E for i in kept])
+    normals = np.array([lines[i].d for i in kept])
+    dq = float(grasp_quality(obj, points, normals))
+    try:
+        normal = forces.grasp_forces(points, normals, obj.friction_fingertip, mass=obj.mass,
+                                     center=obj.p_OCm).normal_forces
+    except GraspForceError:
+        return RemainingGrasp(dq, None)
+    commanded = [0.0] * len(fingers)
+    for i, force in zip(kept, normal):
+        commanded[i] = commanded_grasp_force(float(force), grasp_force_scale, min_grasp_force)
+    return RemainingGrasp(dq, tuple(commanded))
+
+
 class GraspActions:
     """The supervisor's toolkit for one planned grasp (see the module docstring).
 
@@ -82,12 +124,14 @@ class GraspActions:
         self._speed = approach_speed
         self._lead_speed = lead_speed
         self._overtravel = overtravel
+        self._grasp_force_scale = grasp_force_scale
+        self._min_grasp_force = min_grasp_force
         self.contact_forces = tuple(
             min(contact_force, default_contact_force(obj, max(float(f.E[2]), 1e-3), f.d))
             if np.linalg.norm(np.asarray(f.d)[:2]) > 1e-9 else contact_force
             for f in plan.fingers)
         self.grasp_forces = tuple(
-            float(np.clip(grasp_force_scale * f.force, min_grasp_force, MAX_FINGERTIP_FORCE))
+            commanded_grasp_force(f.force, grasp_force_scale, min_grasp_force)
             for f in plan.fingers)
         self.probe = None if obj.rotating else _probe(obj, plan)
         """(finger, ApproachLine in N_c) of a finger the grasp does not use that touches a face
@@ -102,25 +146,30 @@ class GraspActions:
     def planned_lines(self) -> tuple[ApproachLine, ...]:
         return self.simulator.lines
 
-    def _commanded(self, lines, probe: bool) -> list[tuple]:
+    def _commanded(self, lines, probe: bool, grasp_forces=None) -> list[tuple]:
         """(finger, line, X_BN, contact force, grasp force, is the probe) of every finger with a
-        line in ``lines`` (one per plan finger), the probe finger last when ``probe``."""
+        line in ``lines`` (one per plan finger), the probe finger last when ``probe``; the grasp
+        forces are ``grasp_forces`` (one per plan finger) or, if None, the planned ones."""
         entries = [(finger, line, X_BN, contact_force, grasp_force, False)
                    for finger, line, X_BN, contact_force, grasp_force
-                   in zip(self.fingers, lines, self._X_BN, self.contact_forces, self.grasp_forces)]
+                   in zip(self.fingers, lines, self._X_BN, self.contact_forces,
+                          grasp_forces or self.grasp_forces)]
         if probe and self.probe is not None:
             entries.append((*self.probe, self._probe_X_BN, min(self.contact_forces), 0.0, True))
         return [entry for entry in entries if entry[1] is not None]
 
-    def command(self, mode: str, lines, *, grasp: bool = False, probe: str = "") -> HandCommand:
+    def command(self, mode: str, lines, *, grasp: bool = False, probe: str = "",
+                released=(), grasp_forces=None) -> HandCommand:
         """The hand command putting the plan's fingers in ``mode`` on ``lines`` (one per plan
         finger, N_c frame; None: that finger idles). ``retract`` goes back to the open hand at
         the lead speed; ``reach`` and ``grasp`` come to the lines' starts at the lead speed
-        too; ``grasp`` adds the grasp forces. ``probe`` is the probe finger's mode ("" : idle)."""
+        too; ``grasp`` adds the grasp forces (``grasp_forces``, one per plan finger, or the
+        planned ones). ``probe`` is the probe finger's mode ("" : idle); the fingers in
+        ``released`` retract."""
         commands = {}
         for finger, line, X_BN, contact_force, grasp_force, is_probe in self._commanded(
-                lines, bool(probe)):
-            finger_mode = probe if is_probe else mode
+                lines, bool(probe), grasp_forces):
+            finger_mode = probe if is_probe else "retract" if finger in released else mode
             E, d, I = _base_line(X_BN, line)
             if finger_mode == "retract":  # back to the open hand, clear of wherever the object is
                 I = OPEN_TIP + hand.FINGERTIP_RADIUS * d
@@ -148,6 +197,12 @@ class GraspActions:
         None for a finger with no reachable target. Also the fingers whose target moved."""
         lines, moved = self.simulator.compensated_lines(residual)
         return tuple(lines), moved
+
+    def remaining(self, lines, dropped) -> RemainingGrasp:
+        """:func:`remaining_grasp` of this plan on ``lines`` without the fingers ``dropped``."""
+        return remaining_grasp(self.obj, self.fingers, lines, dropped,
+                               grasp_force_scale=self._grasp_force_scale,
+                               min_grasp_force=self._min_grasp_force)
 
     def open_hand(self) -> dict[str, float]:
         """Start joint angles of the 15 actuated finger joints (rad): every finger nearly straight

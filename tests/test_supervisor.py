@@ -23,6 +23,7 @@ from adagrasp_drake.arm_ik import ArmIKError
 from adagrasp_drake.compensation import decide, rule_for
 from adagrasp_drake.estimation import PoseErrorEstimate
 from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.grasp_actions import RemainingGrasp
 from adagrasp_drake.pose import PoseError
 from adagrasp_drake.scenario import SequenceOptions
 from adagrasp_drake.systems.finger_controller import HandCommand
@@ -66,9 +67,10 @@ finger only, not on its line, and is far from every line's start and end."""
 class Command(HandCommand):
     """A HandCommand that remembers how it was asked for."""
 
-    def __init__(self, mode, lines, grasp, probe):
+    def __init__(self, mode, lines, grasp, probe, released=(), grasp_forces=None):
         super().__init__()
         self.mode, self.lines, self.grasp, self.probe = mode, tuple(lines), grasp, probe
+        self.released, self.grasp_forces = tuple(released), grasp_forces
 
 
 @dataclass
@@ -84,9 +86,12 @@ class FakeActions:
     fingers = ("thumb", "index", "middle")
 
     def __init__(self, *, rotating=True, planned=PLANNED, replanned=REPLANNED, ik_fails=False,
-                 probe=None):
+                 probe=None, remaining_dq=-0.1, remaining_holds=True):
         self.obj = SimpleNamespace(rotating=rotating)
         self.probe = probe
+        self.remaining_dq = remaining_dq
+        self.remaining_holds = remaining_holds
+        self.remainders = []
         self.planned_lines = tuple(planned)
         self.replanned = tuple(replanned)
         self.ik_fails = ik_fails
@@ -96,8 +101,17 @@ class FakeActions:
         self.palm_errors = []
         self.holds = []
 
-    def command(self, mode, lines, *, grasp=False, probe=""):
-        return Command(mode, lines, grasp, probe)
+    def command(self, mode, lines, *, grasp=False, probe="", released=(), grasp_forces=None):
+        return Command(mode, lines, grasp, probe, released, grasp_forces)
+
+    def remaining(self, lines, dropped):
+        """``remaining_dq`` (inf for fewer than two fingers left) and, if ``remaining_holds``,
+        grasp forces of 2 N for each finger left."""
+        self.remainders.append((tuple(lines), tuple(dropped)))
+        kept = [f for f, line in zip(self.fingers, lines) if line is not None and f not in dropped]
+        forces = tuple(2.0 if f in kept else 0.0 for f in self.fingers)
+        return RemainingGrasp(self.remaining_dq if len(kept) >= 2 else math.inf,
+                              forces if self.remaining_holds else None)
 
     def _entries(self, lines, probe):
         entries = list(zip(self.fingers, lines))
@@ -1300,3 +1314,125 @@ def test_shake_does_not_succeed_while_fewer_than_two_fingertips_touch():
     assert m.phase == "shake"
     m = run.step(t + 0.01, contact=HOLDING, **run.arm_settled())
     assert m.phase == "success"
+
+
+# ----------------------------------------------------------------------------- finger faults
+# A dead tactile sensor and a stuck finger look the same to the supervisor: a planned finger
+# that never reports contact, so its reference runs to the end of its line (MISSED) or it is
+# still approaching when the pre-grasp times out (FREE). The adaptive strategy deals with it at
+# the grasp; the baselines grasp with every planned finger.
+
+TWO_TOUCHED = states(thumb=CONTACT, index=CONTACT, middle=MISSED)
+
+
+def _silent_middle(**actions) -> Run:
+    """An adaptive run whose pre-grasp ended with the middle finger missed, now estimating."""
+    run = Run("adaptive", actions=FakeActions(**actions))
+    run.to_pregrasp()
+    m = run.settle(2.0, s=TWO_TOUCHED)
+    assert m.phase == "estimate" and m.silent == ("middle",)
+    return run
+
+
+def test_a_finger_that_ends_the_pregrasp_missed_is_left_out_if_the_others_hold():
+    run = _silent_middle()
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase == "grasp" and m.outcome is None
+    assert m.silent == m.released == ("middle",)
+    assert run.actions.remainders == [(PLANNED, ("middle",))]
+    assert m.grasp_forces == (2.0, 2.0, 0.0)
+    command = m.hand_command
+    assert command.mode == "grasp" and command.grasp and command.released == ("middle",)
+    assert command.grasp_forces == (2.0, 2.0, 0.0)
+    assert "grasping without middle, which never reported contact" in m.notes[-1]
+    assert "dQ = -0.100" in m.notes[-1]
+    # the grasp does not wait for the released finger
+    m = run.step(m.phase_start + OPTIONS.grasp_settle_s + 0.05,
+                 s=states(thumb=GRASP, index=GRASP), contact=contacts("thumb", "index"))
+    assert m.phase == "lift"
+
+
+def test_a_finger_still_approaching_at_the_pregrasp_timeout_is_left_out_too():
+    run = Run("adaptive")
+    run.to_pregrasp(1.0)
+    m = run.step(1.0 + OPTIONS.pregrasp_timeout_s + 0.01,
+                 s=states(thumb=CONTACT, middle=CONTACT, index=FREE))
+    assert m.phase == "estimate" and m.silent == ("index",)
+    m = run.answer(m.phase_start + 0.05, SPHERE_NONE)
+    assert m.phase == "grasp" and m.released == ("index",)
+    assert "pregrasp timed out" in m.notes
+    assert m.notes[-1].startswith("grasping without index")
+
+
+def test_fingers_without_contact_fail_the_grasp_with_finger_fault_if_the_rest_lack_closure():
+    run = _silent_middle(remaining_dq=0.02)
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase == "failed" and m.outcome == "finger_fault"
+    assert m.notes[-1] == ("middle never reported contact; the other fingers' expected contacts "
+                           "give no force closure (dQ = 0.020)")
+    assert m.log[-1][0] == "estimate"
+
+
+def test_a_single_finger_left_is_a_finger_fault_naming_the_others():
+    run = Run("adaptive")
+    run.to_pregrasp()
+    run.settle(2.0, s=states(thumb=CONTACT, index=MISSED, middle=MISSED))
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase == "failed" and m.outcome == "finger_fault"
+    assert m.notes[-1].startswith("index, middle never reported contact")
+    assert "dQ = inf" in m.notes[-1]
+
+
+def test_fingers_without_contact_fail_with_finger_fault_if_no_forces_hold_the_object():
+    run = _silent_middle(remaining_holds=False)
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase == "failed" and m.outcome == "finger_fault"
+    assert "no grasp forces within the fingertip limit" in m.notes[-1]
+
+
+def test_a_refused_or_timed_out_estimate_also_leaves_the_silent_finger_out():
+    run = _silent_middle()
+    m = run.answer(2.3, estimate(valid=False, reason="too few contacts"))
+    assert m.phase == "grasp" and m.released == ("middle",)
+    run = _silent_middle()
+    m = run.step(run.memory.phase_start + OPTIONS.estimate_timeout_s + 0.05)
+    assert m.phase == "grasp" and m.released == ("middle",)
+    assert "estimate timed out" in m.notes
+
+
+def test_finger_compensation_grasps_without_a_finger_silent_on_the_replanned_lines():
+    run = _silent_middle()
+    run.answer(2.3, SPHERE_FINGERS)
+    run.step(2.5, p=run.at_open())
+    assert run.memory.phase == "finger_compensation"
+    m = run.settle(3.0, s=TWO_TOUCHED)
+    assert m.phase == "grasp" and m.released == ("middle",)
+    assert run.actions.remainders == [(REPLANNED, ("middle",))]
+
+
+def test_a_later_pregrasp_with_every_finger_touching_keeps_them_all():
+    run = _silent_middle()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    assert run.memory.phase == "pregrasp"
+    run.settle(4.5)
+    m = run.answer(5.0, SPHERE_ARM)  # the object where the arm went: nothing left to compensate
+    assert m.phase == "grasp" and m.silent == m.released == () and m.grasp_forces == ()
+    assert m.hand_command.released == () and run.actions.remainders == []
+
+
+def test_force_coordination_grasps_with_every_planned_finger_even_a_missed_one():
+    run = Run("force_coordination")
+    run.to_pregrasp()
+    m = run.settle(2.0, s=TWO_TOUCHED)
+    assert m.phase == "grasp" and m.silent == m.released == ()
+    assert m.hand_command.released == () and run.actions.remainders == []
+
+
+def test_impedance_never_leaves_a_finger_out():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    run.step(2.0, s=TWO_TOUCHED, p=run.at_ends())
+    m = run.step(2.0 + OPTIONS.settle_s + 0.05, s=TWO_TOUCHED, p=run.at_ends())
+    assert m.phase == "grasp" and m.released == () and run.actions.remainders == []

@@ -19,7 +19,13 @@ Phases (:data:`PHASES`), each with a timeout:
   object (``arm_compensation``) and pre-grasps again, at most ``max_arm_compensations`` times
   (then the fingers compensate what is left).
 * ``retract``: the fingers go back to the open hand (clear of the object wherever it is).
-* ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s``.
+* ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s``. Under
+  the adaptive strategy a planned finger that ended the last pre-grasp without contact (missed,
+  or still approaching at the timeout: a dead sensor, a stuck finger, or an object out of its
+  reach) is left out and retracts, if the other fingers' expected contacts still give force
+  closure (``dQ < 0``) and a force distribution within the fingertip limit holds the object with
+  them (their grasp forces are then that distribution's); otherwise the grasp fails with
+  ``finger_fault``, naming the fingers. The baselines grasp with every planned finger.
 * ``lift``: the palm rises ``lift_mm``; ``hold``: still for ``hold_s``; ``shake``: out
   ``shake_mm`` sideways and back. Losing tactile contact (fewer than two fingertips touching for
   0.1 s) in these phases ends in ``failed`` with ``dropped``.
@@ -96,7 +102,10 @@ class Memory:
     with the palm target ``X_WP``; the estimates made and the compensations chosen; settle and
     drop timers; whether a probe finger takes part (``probing``) and the approach was stopped by
     a touch (``stopped``); the lines and probe flag of the fingers a retraction waits for
-    (``retracting``); ``outcome`` (the failure reason, or "" on success).
+    (``retracting``); the planned fingers the last pre-grasp ended without contact (``silent``),
+    those left out of the grasp (``released``) and the grasp forces of the others
+    (``grasp_forces``, one per plan finger; empty: the planned ones); ``outcome`` (the failure
+    reason, or "" on success).
     """
 
     phase: str
@@ -119,6 +128,9 @@ class Memory:
     last_states: tuple = ()
     stable_since: float = 0.0
     lost_since: float | None = None
+    silent: tuple = ()
+    released: tuple = ()
+    grasp_forces: tuple = ()
     outcome: str | None = None
     notes: tuple = field(default_factory=tuple)
 
@@ -185,12 +197,15 @@ def _hand(actions, memory: Memory, mode: str, *, grasp: bool = False) -> HandCom
     retracts when they grasp."""
     probe = ({"reach": "reach", "retract": "retract", "grasp": "retract"}[mode]
              if memory.probing else "")
-    return actions.command(mode, memory.lines, grasp=grasp, probe=probe)
+    return actions.command(mode, memory.lines, grasp=grasp, probe=probe,
+                           released=memory.released, grasp_forces=memory.grasp_forces)
 
 
 def _planned(actions, memory: Memory) -> list[int]:
-    """Indices (into ``hand.FINGERS``) of the fingers with a line, the probe finger included."""
-    names = [f for f, line in zip(actions.fingers, memory.lines) if line is not None]
+    """Indices (into ``hand.FINGERS``) of the fingers with a line and not released, the probe
+    finger included."""
+    names = [f for f, line in zip(actions.fingers, memory.lines)
+             if line is not None and f not in memory.released]
     if memory.probing and actions.probe is not None:
         names.append(actions.probe[0])
     return [hand.FINGERS.index(f) for f in names]
@@ -282,9 +297,30 @@ def _on_timeout(memory: Memory, m: Measurements, actions) -> Memory:
     """A phase over its time: fail, except an estimate that never came (grasp as is)."""
     t, phase = m.t, memory.phase
     if phase == "estimate":
-        return _enter(memory, "grasp", t, hand_command=_hand(actions, memory, "grasp", grasp=True),
-                      notes=memory.notes + ("estimate timed out",))
+        return _start_grasp(memory, t, actions, notes=memory.notes + ("estimate timed out",))
     return _fail(memory, t, f"{phase}_timeout")
+
+
+def _start_grasp(memory: Memory, t: float, actions, **changes) -> Memory:
+    """Enter the grasp with ``changes``, leaving out the ``silent`` fingers if the others still
+    hold the object, else fail with ``finger_fault`` (see the module docstring)."""
+    memory = replace(memory, **changes)
+    if memory.silent:
+        names = ", ".join(memory.silent)
+        rest = actions.remaining(memory.lines, memory.silent)
+        if not rest.dq < 0.0:
+            return _fail(memory, t, "finger_fault",
+                         f"{names} never reported contact; the other fingers' expected contacts "
+                         f"give no force closure (dQ = {rest.dq:.3f})")
+        if rest.grasp_forces is None:
+            return _fail(memory, t, "finger_fault",
+                         f"{names} never reported contact; no grasp forces within the fingertip "
+                         f"limit hold the object with the other fingers (dQ = {rest.dq:.3f})")
+        memory = replace(memory, released=memory.silent, grasp_forces=rest.grasp_forces,
+                         notes=memory.notes + (f"grasping without {names}, which never reported "
+                                               f"contact: the other fingers' expected contacts "
+                                               f"give dQ = {rest.dq:.3f}",))
+    return _enter(memory, "grasp", t, hand_command=_hand(actions, memory, "grasp", grasp=True))
 
 
 def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
@@ -313,14 +349,16 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
                      "pre-grasp ended with no finger touching" + (" (timeout)" if timed_out
                                                                   else ""))
     notes = memory.notes + ((f"{memory.phase} timed out",) if timed_out else ())
+    silent = tuple(f for f, line in zip(actions.fingers, memory.lines)
+                   if line is not None and s[hand.FINGERS.index(f)] != CONTACT
+                   ) if strategy.adaptive else ()
     if strategy.adaptive and memory.phase == "pregrasp":
         code = (COMPONENTS.index("all") if actions.obj.rotating else
                 COMPONENTS.index("angle" if memory.arm_moves == 0 else "position"))
         c = memory.compensated
         request = (memory.request[0] + 1, code, c.dx, c.dy, c.dtheta)
-        return _enter(memory, "estimate", t, request=request, notes=notes)
-    return _enter(memory, "grasp", t, notes=notes,
-                  hand_command=_hand(actions, memory, "grasp", grasp=True))
+        return _enter(memory, "estimate", t, request=request, notes=notes, silent=silent)
+    return _start_grasp(memory, t, actions, notes=notes, silent=silent)
 
 
 def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, rule) -> Memory:
@@ -329,9 +367,8 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
     estimate = m.estimate
     if estimate is None or not estimate.valid:
         why = estimate.reason if estimate is not None else "no estimate"
-        return _enter(memory, "grasp", t, decisions=memory.decisions + ("none",),
-                      notes=memory.notes + (f"estimate refused: {why}; grasping as is",),
-                      hand_command=_hand(actions, memory, "grasp", grasp=True))
+        return _start_grasp(memory, t, actions, decisions=memory.decisions + ("none",),
+                            notes=memory.notes + (f"estimate refused: {why}; grasping as is",))
     total = estimate.as_pose_error()
     residual = total.relative_to(memory.compensated)
     decision = decide(rule, residual, rotating=actions.obj.rotating)
@@ -344,8 +381,7 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
     common = dict(estimates=estimates, notes=notes, decisions=memory.decisions + (action,),
                   retracting=(memory.lines, memory.probing))
     if action == "none":
-        return _enter(memory, "grasp", t, **common,
-                      hand_command=_hand(actions, memory, "grasp", grasp=True))
+        return _start_grasp(memory, t, actions, **common)
     if action == "arm":
         # Undetermined components are reported as 0 relative to the pose believed so far, so
         # the arm moves by what was seen.

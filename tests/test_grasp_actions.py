@@ -1,0 +1,72 @@
+"""What is left of a planned grasp when fingers drop out (the supervisor's finger-fault check)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from adagrasp_drake import objects
+from adagrasp_drake.finger_control import MAX_FINGERTIP_FORCE
+from adagrasp_drake.forces import grasp_forces
+from adagrasp_drake.grasp_actions import commanded_grasp_force, remaining_grasp
+from adagrasp_drake.grasp_simulation import GraspSimulator
+from adagrasp_drake.planning import grasp_quality, planned_grasp
+
+SCALE, MINIMUM = 1.5, 1.0
+
+
+def _remaining(name: str, dropped, lines=None):
+    obj, plan = objects.get(name), planned_grasp(name)
+    lines = GraspSimulator(obj, plan).lines if lines is None else lines
+    return obj, plan, lines, remaining_grasp(obj, plan.finger_names, lines, dropped,
+                                             grasp_force_scale=SCALE, min_grasp_force=MINIMUM)
+
+
+def test_nothing_dropped_gives_the_plans_quality_and_forces():
+    obj, plan, _, rest = _remaining("sphere_d72", ())
+    assert rest.dq == pytest.approx(plan.dq, abs=1e-9)
+    planned = [commanded_grasp_force(f.force, SCALE, MINIMUM) for f in plan.fingers]
+    assert rest.grasp_forces == pytest.approx(planned, abs=1e-6)
+
+
+def test_the_sphere_without_its_little_finger_still_has_force_closure_and_new_forces():
+    obj, plan, lines, rest = _remaining("sphere_d72", ("little",))
+    kept = [i for i, f in enumerate(plan.finger_names) if f != "little"]
+    points = np.array([lines[i].E for i in kept])
+    normals = np.array([lines[i].d for i in kept])
+    assert rest.dq == pytest.approx(grasp_quality(obj, points, normals)) and rest.dq < 0.0
+    little = plan.finger_names.index("little")
+    assert rest.grasp_forces[little] == 0.0
+    expected = grasp_forces(points, normals, obj.friction_fingertip, mass=obj.mass,
+                            center=obj.p_OCm).normal_forces
+    assert [rest.grasp_forces[i] for i in kept] == pytest.approx(
+        [commanded_grasp_force(f, SCALE, MINIMUM) for f in expected])
+    assert all(MINIMUM <= rest.grasp_forces[i] <= MAX_FINGERTIP_FORCE for i in kept)
+
+
+@pytest.mark.parametrize("dropped", [("thumb",), ("middle",), ("ring",)])
+def test_the_block_loses_force_closure_with_any_of_its_three_fingers(dropped):
+    _, _, _, rest = _remaining("block_31x62x100", dropped)
+    assert rest.dq >= 0.0
+
+
+def test_fewer_than_two_fingers_left_is_no_grasp_at_all():
+    _, _, _, rest = _remaining("block_31x62x100", ("thumb", "middle"))
+    assert rest.dq == math.inf and rest.grasp_forces is None
+
+
+def test_fingers_without_a_line_do_not_count():
+    obj, plan, lines, _ = _remaining("sphere_d72", ())
+    lines = tuple(None if f in ("index", "middle") else line
+                  for f, line in zip(plan.finger_names, lines))
+    *_, rest = _remaining("sphere_d72", ("thumb", "ring"), lines)
+    assert rest.dq == math.inf and rest.grasp_forces is None
+
+
+def test_contacts_that_cannot_hold_the_weight_within_the_limit_give_no_forces():
+    heavy = objects.Sphere(0.036, density=200 * objects.get("sphere_d72").density)
+    plan = planned_grasp("sphere_d72")
+    lines = GraspSimulator(objects.get("sphere_d72"), plan).lines
+    rest = remaining_grasp(heavy, plan.finger_names, lines, ("little",),
+                           grasp_force_scale=SCALE, min_grasp_force=MINIMUM)
+    assert rest.dq < 0.0 and rest.grasp_forces is None
