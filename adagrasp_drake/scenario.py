@@ -19,7 +19,7 @@ import yaml
 
 from adagrasp_drake import hand
 from adagrasp_drake.finger_control import MAX_FINGERTIP_FORCE, ControlGains
-from adagrasp_drake.scene import PoseErrorConfig, SceneConfig, real_object
+from adagrasp_drake.scene import PoseErrorConfig, SceneConfig
 
 STRATEGIES = ("impedance", "force_coordination", "adaptive")
 """``impedance``: fingers go under Cartesian impedance straight to their planned contacts, no
@@ -190,15 +190,9 @@ class Scenario:
             raise ValueError(f"controller.off_force_n ({c.off_force_n:g} N) must be below "
                              f"controller.on_force_n ({c.on_force_n:g} N)")
         try:
-            obj, _ = self.scene_config().validated()
+            self.scene_config().validated()
         except ValueError as error:
             raise ValueError(_qualified(str(error))) from None
-        try:
-            real_object(obj, mass_scale=self.faults.mass_scale,
-                        friction_scale=self.faults.friction_scale)
-        except ValueError as error:
-            raise ValueError(f"faults.friction_scale {self.faults.friction_scale:g} gives "
-                             f"{self.object} an unreachable friction: {error}") from None
         try:
             self.controller.gains()
         except ValueError as error:
