@@ -10,7 +10,9 @@ timeouts), and judges the outcome from the plant's true state, which the strateg
 * ``palm_contact``: a palm or finger link (not a fingertip) pressed on the object with more than
   :data:`PALM_FORCE` from the grasp on;
 * ``final_dq``: the Q-distance of the fingertips' actual contacts at the end (tactile contact
-  points and normals carried into the object's true frame);
+  points and normals carried into the object's true frame, so a fingertip with a dead sensor
+  does not count), with the object's real friction (a ``faults.friction_scale`` below 1
+  lowers it);
 * ``pregrasp_object_shift_mm``: how far the object's centre of mass moved horizontally from the
   start to the start of the grasp (the push of the approach and the pre-grasp);
 * ``tipped``: the object's axis turned more than :data:`TIP_ANGLE` before the grasp (not for
@@ -40,6 +42,7 @@ from adagrasp_drake import hand, objects
 from adagrasp_drake.diagram import GraspDiagram, build_grasp_diagram
 from adagrasp_drake.planning import grasp_quality
 from adagrasp_drake.scenario import Scenario
+from adagrasp_drake.scene import real_object
 from adagrasp_drake.systems.supervisor import PHASES
 
 SLIP_LIMIT = 0.010
@@ -275,7 +278,11 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     palm_force = float(np.max(log["hand_object_force"][holding, 0], initial=0.0))
     palm_contact = palm_force > PALM_FORCE
 
-    fingers, dq = _final_contacts(grasp, log, poses[-1], plant, plant_context)
+    faults = scenario.faults
+    simulated = real_object(obj, mass_scale=faults.mass_scale,
+                            friction_scale=faults.friction_scale)
+    fingers, dq = _final_contacts(grasp, log, poses[-1], plant, plant_context, simulated)
+    fault_text = _fault_text(faults)
     lift_target = scenario.sequence.lift_mm / 1000.0
     reason = memory.outcome if memory.phase == "failed" else None
     if failure is not None:
@@ -313,7 +320,18 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
         notes=list(memory.notes) + ([f"simulation failed: {failure}"] if failure else [])
         + [f"compensations: {', '.join(memory.compensations) or 'none'}",
                                     f"tilt before the grasp {math.degrees(tilt):.1f} deg",
-                                    f"slip in the hand {slip * 1000:.1f} mm"])
+                                    f"slip in the hand {slip * 1000:.1f} mm"]
+        + ([f"faults injected: {fault_text}"] if fault_text else []))
+
+
+def _fault_text(faults) -> str:
+    """The scenario's injected faults in words ("" if none)."""
+    parts = [f"dead tactile sensor: {', '.join(faults.dead_sensor_fingers)}"
+             if faults.dead_sensor_fingers else "",
+             f"stuck: {', '.join(faults.stuck_fingers)}" if faults.stuck_fingers else "",
+             f"friction x{faults.friction_scale:g}" if faults.friction_scale != 1.0 else "",
+             f"mass x{faults.mass_scale:g}" if faults.mass_scale != 1.0 else ""]
+    return "; ".join(part for part in parts if part)
 
 
 def _error_json(dx: float, dy: float, dtheta: float, undetermined=()) -> dict:
@@ -324,8 +342,9 @@ def _error_json(dx: float, dy: float, dtheta: float, undetermined=()) -> dict:
 
 
 def _final_contacts(grasp: GraspDiagram, log: TrialLog, X_WO: RigidTransform, plant,
-                    plant_context) -> tuple[list[str], float | None]:
-    """The fingers touching at the end and the Q-distance of their contacts (None if < 2)."""
+                    plant_context, simulated) -> tuple[list[str], float | None]:
+    """The fingers touching at the end and the Q-distance of their contacts on the ``simulated``
+    object (None if < 2)."""
     k = len(log.t) - 1
     plant.SetPositions(plant_context, grasp.scene.arm, log["arm_state"][k, :7])
     n_hand = plant.num_positions(grasp.scene.hand)
@@ -345,6 +364,5 @@ def _final_contacts(grasp: GraspDiagram, log: TrialLog, X_WO: RigidTransform, pl
         normals.append(-normal / np.linalg.norm(normal))
     if len(points) < 2:
         return names, None
-    return names, float(grasp_quality(grasp.scene.object_model, np.array(points),
-                                      np.array(normals)))
+    return names, float(grasp_quality(simulated, np.array(points), np.array(normals)))
 

@@ -27,13 +27,24 @@ BASELINE = {"sphere_finger": "force_coordination", "sphere_arm": "force_coordina
 SHIFT_LIMIT_MM = {"sphere_finger": 3.0, "sphere_arm": 3.0, "cylinder": 1.0, "block": 1.0}
 
 
-def _trial(name: str, strategy: str, **pose_error):
+NOISY = {"location_sigma_mm": 0.5, "force_sigma_n": 0.01}
+"""Tactile noise of the adaptive zero-error trial, so that its repetition exercises the seeding."""
+
+
+def _trial(name: str, strategy: str, *, tactile=None, **pose_error):
     scenario = load_scenario(diagrams_dir() / f"grasp_{name}.yaml")
     scenario.strategy = strategy
     for field, value in pose_error.items():
         setattr(scenario.pose_error, field, value)
+    for field, value in (tactile or {}).items():
+        setattr(scenario.tactile, field, value)
     result, _ = run_trial(scenario)
     return result.to_json()
+
+
+def _zero_error_trial(strategy: str):
+    return _trial("sphere_finger", strategy, tactile=NOISY if strategy == "adaptive" else None,
+                  dx_mm=0.0, dy_mm=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +59,9 @@ def baseline():
 
 @pytest.fixture(scope="module")
 def zero_error(tmp_path_factory):
-    """Each strategy at zero error; the impedance one through the command line, with its JSON,
-    figure and replay."""
-    results = {strategy: _trial("sphere_finger", strategy, dx_mm=0.0, dy_mm=0.0)
+    """Each strategy at zero error (the adaptive one with tactile noise); the impedance one
+    through the command line, with its JSON, figure and replay."""
+    results = {strategy: _zero_error_trial(strategy)
                for strategy in ("force_coordination", "adaptive")}
     folder = tmp_path_factory.mktemp("cli")
     out = {"plot": folder / "trial.png", "html": folder / "trial.html"}
@@ -152,9 +163,12 @@ def test_the_command_line_writes_the_figure_and_the_replay(zero_error):
     assert "<html" in text.lower() and len(text) > 100_000
 
 
-def test_the_same_scenario_and_seed_give_the_same_result(zero_error):
-    again = _trial("sphere_finger", "force_coordination", dx_mm=0.0, dy_mm=0.0)
-    first = dict(zero_error["force_coordination"])
+@pytest.mark.parametrize("strategy", ("impedance", "force_coordination", "adaptive"))
+def test_the_same_scenario_and_seed_give_the_same_result(zero_error, strategy):
+    """A fresh run against the fixture's (the impedance one ran through the command line with a
+    replay recording, the adaptive one with tactile noise)."""
+    again = _zero_error_trial(strategy)
+    first = dict(zero_error[strategy])
     for volatile in ("wall_time_s", "real_time_factor"):
         first.pop(volatile)
         again.pop(volatile)
