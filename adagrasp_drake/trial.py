@@ -20,9 +20,9 @@ timeouts), and judges the outcome from the plant's true state, which the strateg
 
 Success: the supervisor finished the shake, the object rose at least ``lift_mm - LIFT_MARGIN``
 and did not slip, no palm contact, and ``final_dq < 0``. Otherwise ``failure_reason`` says why;
-a simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN or a
-speed passes :data:`MAX_SPEED`) ends the trial with ``simulation_failed`` and Drake's message in
-the notes, never a traceback.
+a simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN, a
+speed passes :data:`MAX_SPEED` or two bodies overlap deeper than :data:`MAX_PENETRATION`) ends
+the trial with ``simulation_failed`` and Drake's message in the notes, never a traceback.
 """
 
 from __future__ import annotations
@@ -57,6 +57,11 @@ TIME_MARGIN = 1.0
 """Added to the sum of the phases' timeouts for the simulation's upper bound, s."""
 MAX_SPEED = 50.0
 """A generalized speed (rad/s or m/s) beyond this means the simulation has blown up."""
+MAX_PENETRATION = 0.015
+"""Two proximity geometries overlapping deeper than this means the contact has failed, m (in the
+paper's sphere and block experiments the deepest overlap, a fingertip in the object, is 1 mm)."""
+PENETRATION_PERIOD = 0.02
+"""How often the monitor checks the penetration, s of simulated time."""
 
 
 @dataclass
@@ -163,8 +168,14 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
 
     plant_context = grasp.scene.plant.GetMyContextFromRoot(context)
 
+    scene_graph_context = grasp.scene.scene_graph.GetMyContextFromRoot(context)
+    checked = [-math.inf]
+
     def monitor(root_context):
         problem = health_problem(grasp.scene.plant, plant_context)
+        if problem is None and root_context.get_time() >= checked[0] + PENETRATION_PERIOD:
+            checked[0] = root_context.get_time()
+            problem = penetration_problem(grasp.scene.scene_graph, scene_graph_context)
         if problem is not None:
             return EventStatus.Failed(grasp.scene.plant, problem)
         if grasp.supervisor.memory(supervisor_context).done:
@@ -213,6 +224,20 @@ def health_problem(plant, plant_context) -> str | None:
         return (f"a generalized speed reached {speed:.3g} (more than {MAX_SPEED:g} rad/s or "
                 f"m/s) at t = {plant_context.get_time():.3f} s: the simulation blew up")
     return None
+
+
+def penetration_problem(scene_graph, scene_graph_context,
+                        limit: float = MAX_PENETRATION) -> str | None:
+    """The deepest overlap of two proximity geometries if it passes ``limit`` (m), or None."""
+    query = scene_graph.get_query_output_port().Eval(scene_graph_context)
+    pairs = query.ComputePointPairPenetration()
+    deepest = max(pairs, key=lambda pair: pair.depth, default=None)
+    if deepest is None or deepest.depth <= limit:
+        return None
+    names = query.inspector()
+    return (f"{names.GetName(deepest.id_A)} and {names.GetName(deepest.id_B)} overlap by "
+            f"{deepest.depth * 1000:.1f} mm (more than {limit * 1000:g} mm) at t = "
+            f"{scene_graph_context.get_time():.3f} s: the contact has failed")
 
 
 def _collect_log(grasp: GraspDiagram, context) -> TrialLog:

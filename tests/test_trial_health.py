@@ -19,6 +19,33 @@ def plant_and_context():
     return scene.plant, scene.plant.CreateDefaultContext()
 
 
+@pytest.fixture(scope="module")
+def scene_and_context():
+    builder = DiagramBuilder()
+    scene = add_scene(builder, SceneConfig())
+    diagram = builder.Build()
+    return scene, diagram.CreateDefaultContext()
+
+
+@pytest.mark.parametrize("sink_mm, problem", [(0.0, False), (10.0, False), (30.0, True)])
+def test_an_object_sunk_into_the_table_beyond_the_bound_is_a_problem(scene_and_context, sink_mm,
+                                                                     problem):
+    scene, root = scene_and_context
+    context = root.Clone()
+    plant_context = scene.plant.GetMyMutableContextFromRoot(context)
+    body = scene.object_body
+    X = scene.plant.EvalBodyPoseInWorld(plant_context, body)
+    X.set_translation(X.translation() - [0.0, 0.0, sink_mm / 1000.0])
+    scene.plant.SetFreeBodyPose(plant_context, body, X)
+    message = trial.penetration_problem(scene.scene_graph,
+                                        scene.scene_graph.GetMyContextFromRoot(context))
+    if problem:
+        assert "sphere_d72::collision" in message and "overlap by 30." in message
+        assert "more than 15 mm" in message
+    else:
+        assert message is None
+
+
 def test_a_healthy_state_has_no_problem(plant_and_context):
     plant, context = plant_and_context
     assert trial.health_problem(plant, context) is None
