@@ -5,9 +5,10 @@ counts; one that did not finish, ``error``/``timeout``/``crashed``, is a failure
 counted apart), and gathers:
 
 * the success rate per cell, per range and strategy, and per strategy overall;
-* the estimation error of the trials that estimated (``adaptive``): the last estimate against the
-  true error, position ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max
-  per shape (components the contacts left undetermined are skipped);
+* the estimation error of the trials that estimated (``adaptive``): each component's first
+  estimate (the pre-grasp's, before any compensation; a non-rotating body's position comes from its
+  second pre-grasp, after the arm has turned it) against the true error, position
+  ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
 * the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
 * the mean simulated and wall-clock duration of a finished trial per strategy.
 
@@ -112,8 +113,8 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None) -> Sum
         result = row.result
         if row.strategy == "adaptive":
             compensation[row.error_range][result["compensation"]] += 1
-        if result.get("estimated_error"):
-            _add_estimate(estimation[_shape(row.object)], result["estimated_error"],
+        if result.get("estimates"):
+            _add_estimate(estimation[_shape(row.object)], first_estimate(result["estimates"]),
                           result["true_error"], objects.get(row.object).rotating)
     names = list(dict.fromkeys(row.object for row in rows))
     strategies = list(dict.fromkeys(row.strategy for row in rows))
@@ -130,6 +131,13 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None) -> Sum
 
 def _shape(name: str) -> str:
     return type(objects.get(name)).__name__.lower()
+
+
+def first_estimate(estimates: list[dict]) -> dict:
+    """Each component (``dx_mm``, ``dy_mm``, ``dtheta_deg``) from the first of a trial's
+    ``estimates`` that determined it (None if none did)."""
+    return {key: next((e[key] for e in estimates if e[key] is not None), None)
+            for key in ("dx_mm", "dy_mm", "dtheta_deg")}
 
 
 def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, rotating: bool) -> None:
@@ -179,7 +187,7 @@ def markdown(summary: Summary) -> str:
     out += _md_table(success_table(summary))
     unfinished = summary.total().unfinished
     out += ["", f"Trials that did not finish (error, timeout, crash; counted as failures): "
-                f"{unfinished}.", "", "## Estimation error (last estimate vs truth)", ""]
+                f"{unfinished}.", "", "## Estimation error (first estimate of each component vs truth)", ""]
     rows = [["shape", "estimates", "position mean mm", "position max mm", "angle mean deg",
              "angle max deg"]]
     for shape, stats in sorted(summary.estimation.items()):

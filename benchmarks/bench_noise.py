@@ -4,8 +4,8 @@ Run by hand: ``python benchmarks/bench_noise.py [--seeds 3] [--workers 2]``. Eac
 (``diagrams/grasp_sphere_finger.yaml``, ``diagrams/grasp_block.yaml``, adaptive) runs at each
 tactile location noise sigma (0 to 4 mm, encoders exact) and at each joint-encoder noise sigma
 (tactile exact), ``--seeds`` seeds per level, in parallel trial processes (the campaign's local
-pool). It prints per level the success rate and the estimation error of the last estimate
-against the truth (position mm, angle deg: mean and max), then, per experiment, the first level
+pool). It prints per level the success rate and the estimation error (each component's first
+estimate against the truth, as in ``adagrasp report``: position mm, angle deg, mean and max), then, per experiment, the first level
 whose mean estimation error reaches the paper's hardware figures (about 3 mm and 4 deg) with its
 success rate, and the first level whose success rate falls below the noise-free one.
 """
@@ -22,7 +22,7 @@ from adagrasp_drake.trial_worker import DEFAULT_RUNNER
 
 EXPERIMENTS = ("sphere_finger", "block")
 LOCATION_SIGMAS_MM = (0.0, 1.0, 2.0, 3.0, 4.0)
-ENCODER_SIGMAS_RAD = (0.005, 0.01, 0.02)
+ENCODER_SIGMAS_RAD = (0.001, 0.002, 0.005, 0.01)
 PAPER_POSITION_MM, PAPER_ANGLE_DEG = 3.0, 4.0
 
 

@@ -360,3 +360,14 @@ def test_a_store_with_no_trials_gives_no_report(tmp_path, capsys):
     assert cli.main(["report", str(path)]) == 2
     assert "holds no trials" in capsys.readouterr().err
     assert cli.main(["report", str(tmp_path / "nope.sqlite")]) == 2
+
+
+def test_the_estimation_error_takes_each_component_from_its_first_estimate():
+    from adagrasp_drake.report import first_estimate
+
+    angle_then_position = [{"dx_mm": None, "dy_mm": None, "dtheta_deg": 29.0},
+                           {"dx_mm": -5.2, "dy_mm": 4.9, "dtheta_deg": 30.5},
+                           {"dx_mm": -5.0, "dy_mm": 5.0, "dtheta_deg": 30.0}]
+    assert first_estimate(angle_then_position) == {"dx_mm": -5.2, "dy_mm": 4.9, "dtheta_deg": 29.0}
+    assert first_estimate([{"dx_mm": None, "dy_mm": 1.0, "dtheta_deg": None}]) == {
+        "dx_mm": None, "dy_mm": 1.0, "dtheta_deg": None}
