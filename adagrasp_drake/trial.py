@@ -22,7 +22,9 @@ Success: the supervisor finished the shake, the object rose at least ``lift_mm -
 and did not slip, no palm contact, and ``final_dq < 0``. Otherwise ``failure_reason`` says why;
 a simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN, a
 speed passes :data:`MAX_SPEED` or two bodies overlap deeper than :data:`MAX_PENETRATION`) ends
-the trial with ``simulation_failed`` and Drake's message in the notes, never a traceback.
+the trial with ``simulation_failed`` and Drake's message in the notes, never a traceback. A true
+object that already overlaps the open hand at the start (a set-up too low for a tall object far
+off its nominal pose) is not simulated: ``start_overlap``.
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ MAX_SPEED = 50.0
 MAX_PENETRATION = 0.015
 """Two proximity geometries overlapping deeper than this means the contact has failed, m (in the
 paper's sphere and block experiments the deepest overlap, a fingertip in the object, is 1 mm)."""
+START_OVERLAP = 0.001
+"""The hand and the object overlapping deeper than this at the start is a bad set-up, m."""
 PENETRATION_PERIOD = 0.02
 """How often the monitor checks the penetration, s of simulated time."""
 
@@ -182,16 +186,21 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
             return EventStatus.ReachedTermination(grasp.supervisor, "the supervisor is done")
         return EventStatus.Succeeded()
 
-    simulator.set_monitor(monitor)
     if realtime:
         simulator.set_target_realtime_rate(1.0)
     if html is not None:
         grasp.visualization.start_recording()
     start = time.perf_counter()
     failure = None
+    reason = "simulation_failed"
     try:
         simulator.Initialize()
-        simulator.AdvanceTo(time_limit(scenario))
+        failure = start_overlap(grasp, context)
+        if failure is None:
+            simulator.set_monitor(monitor)  # after Initialize: the start is checked just above
+            simulator.AdvanceTo(time_limit(scenario))
+        else:
+            reason = "start_overlap"
     except RuntimeError as error:  # a contact solver failure, or the monitor's health check
         failure = " ".join(str(error).split())
     wall = time.perf_counter() - start
@@ -200,7 +209,7 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     log = _collect_log(grasp, context)
     if failure is not None:
         log = _finite_rows(log)
-    return judge(grasp, context, log, wall, failure=failure), log
+    return judge(grasp, context, log, wall, failure=failure, failure_reason=reason), log
 
 
 def _finite_rows(log: TrialLog) -> TrialLog:
@@ -223,6 +232,26 @@ def health_problem(plant, plant_context) -> str | None:
     if speed > MAX_SPEED:
         return (f"a generalized speed reached {speed:.3g} (more than {MAX_SPEED:g} rad/s or "
                 f"m/s) at t = {plant_context.get_time():.3f} s: the simulation blew up")
+    return None
+
+
+def start_overlap(grasp: GraspDiagram, context, limit: float = START_OVERLAP) -> str | None:
+    """Whether the true object starts inside the hand (deeper than ``limit``, m): the trial's
+    set-up, not the strategy, is then at fault."""
+    scene = grasp.scene
+    scene_graph_context = scene.scene_graph.GetMyContextFromRoot(context)
+    query = scene.scene_graph.get_query_output_port().Eval(scene_graph_context)
+    names = query.inspector()
+
+    def instance(geometry):
+        return scene.plant.GetBodyFromFrameId(names.GetFrameId(geometry)).model_instance()
+
+    for pair in query.ComputePointPairPenetration():
+        owners = {instance(pair.id_A), instance(pair.id_B)}
+        if pair.depth > limit and owners == {scene.hand, scene.object_instance}:
+            return (f"{names.GetName(pair.id_A)} and {names.GetName(pair.id_B)} overlap by "
+                    f"{pair.depth * 1000:.1f} mm before the trial starts: the object stands inside "
+                    f"the open hand; raise sequence.approach_height_mm")
     return None
 
 
@@ -267,9 +296,9 @@ def _index_at(log: TrialLog, t: float) -> int:
 
 
 def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
-          failure: str | None = None) -> TrialResult:
+          failure: str | None = None, failure_reason: str = "simulation_failed") -> TrialResult:
     """The :class:`TrialResult` of a finished simulation (see the module docstring). With a
-    ``failure`` (the simulator's message) the trial failed with ``simulation_failed``."""
+    ``failure`` (the simulator's message) the trial failed with ``failure_reason``."""
     scenario = grasp.scenario
     obj = grasp.scene.object_model
     plant = grasp.scene.plant
@@ -311,7 +340,7 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     lift_target = scenario.sequence.lift_mm / 1000.0
     reason = memory.outcome if memory.phase == "failed" else None
     if failure is not None:
-        reason = "simulation_failed"
+        reason = failure_reason
     elif reason is None:
         if lift < 0.5 * lift_target:
             reason = "dropped"
@@ -342,7 +371,8 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
         + [{"name": memory.phase, "start": round(memory.phase_start, 3),
             "end": round(end_time, 3)}],
         palm_contact=palm_contact, sim_time_s=round(end_time, 3), wall_time_s=wall_time,
-        notes=list(memory.notes) + ([f"simulation failed: {failure}"] if failure else [])
+        notes=list(memory.notes) + ([f"{failure_reason.replace('_', ' ')}: {failure}"]
+                                    if failure else [])
         + [f"compensations: {', '.join(memory.compensations) or 'none'}",
                                     f"tilt before the grasp {math.degrees(tilt):.1f} deg",
                                     f"slip in the hand {slip * 1000:.1f} mm"]

@@ -89,3 +89,15 @@ def test_a_failed_simulation_ends_the_trial_with_simulation_failed(monkeypatch):
     assert any("SapSolver: the solver failed to converge (made up" in note for note in result.notes)
     assert result.sim_time_s == pytest.approx(0.2, abs=0.01)
     json.dumps(result.to_json(), allow_nan=False)
+
+
+def test_an_object_that_starts_inside_the_open_hand_fails_the_set_up_not_the_strategy():
+    scenario = Scenario(object="cuboid_50x50x100")
+    scenario.pose_error.dx_mm, scenario.pose_error.dy_mm = 29.982, -19.287
+    scenario.pose_error.dtheta_deg = -17.833
+    result, _ = trial.run_trial(scenario.validate())
+    assert (result.success, result.failure_reason) == (False, "start_overlap")
+    note = next(n for n in result.notes if n.startswith("start overlap: "))
+    assert "thumb_fingertip_collision" in note and "approach_height_mm" in note
+    assert result.sim_time_s == 0.0
+    json.dumps(result.to_json(), allow_nan=False)
