@@ -160,34 +160,13 @@ def config_from_json(text: str) -> CampaignConfig:
 
 
 def _check_campaign_types(data) -> None:
-    """The file's keys and types, before the typed loader (whose messages name no field)."""
-    if not isinstance(data, dict):
-        raise ValueError(f"the campaign must be a mapping of keys to values, got "
-                         f"{type(data).__name__}")
-    known = {"objects": str, "strategies": str, "trials_per_cell": int, "seed": int,
-             "ranges": dict, "trial_time_limit_s": float, "scenario": dict}
-    for key, value in data.items():
-        if key not in known:
-            raise ValueError(f"unknown key {key}; the campaign takes {', '.join(known)}")
-        kind = known[key]
-        if key in ("objects", "strategies", "ranges"):
-            if not isinstance(value, list) or not all(isinstance(v, kind) for v in value):
-                what = "mappings" if kind is dict else "strings"
-                raise ValueError(f"{key} must be a list of {what}, got {value!r}")
-        elif key == "scenario":
-            if not isinstance(value, dict):
-                raise ValueError(f"scenario must be a mapping, got {value!r}")
-            for name in PER_TRIAL:
-                if name in value:
-                    raise ValueError(f"scenario.{name} is set per trial by the campaign; "
-                                     f"remove it (set objects, ranges, strategies, seed instead)")
-            _check_types(value, Scenario, "scenario.")
-        elif kind is int and (isinstance(value, bool) or not isinstance(value, int)):
-            raise ValueError(f"{key} must be an integer, got {value!r}")
-        elif kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise ValueError(f"{key} must be a number, got {value!r}")
-    for i, item in enumerate(data.get("ranges") or []):
-        _check_types(item, ErrorRange, f"ranges[{i}].")
+    """The file's keys and types, before the typed loader (whose messages name no field), and no
+    per-trial scenario field in the base scenario."""
+    _check_types(data, CampaignConfig, "", root="the campaign")
+    for name in PER_TRIAL:
+        if name in data.get("scenario", {}):
+            raise ValueError(f"scenario.{name} is set per trial by the campaign; remove it (set "
+                             f"objects, ranges, strategies, seed instead)")
 
 
 def object_ranges(name: str, config: CampaignConfig) -> list[ErrorRange]:

@@ -14,6 +14,7 @@ No ``from __future__ import annotations`` here: ``yaml_load_typed`` needs the re
 import math
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
+from typing import get_args, get_origin
 
 import yaml
 
@@ -277,11 +278,11 @@ def _numbers(config, prefix: str = ""):
             yield path, value
 
 
-def _check_types(data, schema, prefix: str) -> None:
-    """Raise ValueError naming the first key of ``data`` (parsed YAML, or a scenario as
+def _check_types(data, schema, prefix: str, root: str = "the scenario") -> None:
+    """Raise ValueError naming the first key of ``data`` (parsed YAML, or a dataclass as
     ``dataclasses.asdict`` gives it) that ``schema`` (a dataclass) does not have, or whose value is
-    not of the field's type."""
-    where = prefix.rstrip(".") or "the scenario"
+    not of the field's type; ``root`` names the whole of ``data`` in messages."""
+    where = prefix.rstrip(".") or root
     if not isinstance(data, dict):
         raise ValueError(f"{where} must be a mapping (dict) of keys to values, got "
                          f"{type(data).__name__} {data!r}")
@@ -301,6 +302,12 @@ def _check_types(data, schema, prefix: str) -> None:
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 raise ValueError(f"{path} must be a list of names (str), got "
                                  f"{type(value).__name__} {value!r}")
+        elif get_origin(kind) is list and is_dataclass(get_args(kind)[0]):
+            if not isinstance(value, list):
+                raise ValueError(f"{path} must be a list of mappings, got "
+                                 f"{type(value).__name__} {value!r}")
+            for i, item in enumerate(value):
+                _check_types(item, get_args(kind)[0], f"{path}[{i}].")
         elif kind in (int, float) and not _is_number(value, kind):
             raise ValueError(f"{path} must be {'an integer (int)' if kind is int else 'a number (float)'}, "
                              f"got {type(value).__name__} {value!r}")
