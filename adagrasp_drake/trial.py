@@ -235,38 +235,47 @@ def health_problem(plant, plant_context) -> str | None:
     return None
 
 
+def deepest_overlap(scene_graph, scene_graph_context, pair_filter=None):
+    """(depth m, name, name) of the deepest overlap of two proximity geometries, among the pairs
+    of geometry ids ``pair_filter(id_A, id_B)`` accepts (all by default), or None if none."""
+    query = scene_graph.get_query_output_port().Eval(scene_graph_context)
+    pairs = [pair for pair in query.ComputePointPairPenetration()
+             if pair_filter is None or pair_filter(pair.id_A, pair.id_B)]
+    deepest = max(pairs, key=lambda pair: pair.depth, default=None)
+    if deepest is None:
+        return None
+    names = query.inspector()
+    return deepest.depth, names.GetName(deepest.id_A), names.GetName(deepest.id_B)
+
+
 def start_overlap(grasp: GraspDiagram, context, limit: float = START_OVERLAP) -> str | None:
     """Whether the true object starts inside the hand (deeper than ``limit``, m): the trial's
     set-up, not the strategy, is then at fault."""
     scene = grasp.scene
-    scene_graph_context = scene.scene_graph.GetMyContextFromRoot(context)
-    query = scene.scene_graph.get_query_output_port().Eval(scene_graph_context)
-    names = query.inspector()
+    inspector = scene.scene_graph.model_inspector()
 
-    def instance(geometry):
-        return scene.plant.GetBodyFromFrameId(names.GetFrameId(geometry)).model_instance()
+    def owner(geometry):
+        return scene.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).model_instance()
 
-    for pair in query.ComputePointPairPenetration():
-        owners = {instance(pair.id_A), instance(pair.id_B)}
-        if pair.depth > limit and owners == {scene.hand, scene.object_instance}:
-            return (f"{names.GetName(pair.id_A)} and {names.GetName(pair.id_B)} overlap by "
-                    f"{pair.depth * 1000:.1f} mm before the trial starts: the object stands inside "
-                    f"the open hand; raise sequence.approach_height_mm")
-    return None
+    overlap = deepest_overlap(
+        scene.scene_graph, scene.scene_graph.GetMyContextFromRoot(context),
+        lambda a, b: {owner(a), owner(b)} == {scene.hand, scene.object_instance})
+    if overlap is None or overlap[0] <= limit:
+        return None
+    depth, a, b = overlap
+    return (f"{a} and {b} overlap by {depth * 1000:.1f} mm before the trial starts: the object "
+            f"stands inside the open hand; raise sequence.approach_height_mm")
 
 
 def penetration_problem(scene_graph, scene_graph_context,
                         limit: float = MAX_PENETRATION) -> str | None:
     """The deepest overlap of two proximity geometries if it passes ``limit`` (m), or None."""
-    query = scene_graph.get_query_output_port().Eval(scene_graph_context)
-    pairs = query.ComputePointPairPenetration()
-    deepest = max(pairs, key=lambda pair: pair.depth, default=None)
-    if deepest is None or deepest.depth <= limit:
+    overlap = deepest_overlap(scene_graph, scene_graph_context)
+    if overlap is None or overlap[0] <= limit:
         return None
-    names = query.inspector()
-    return (f"{names.GetName(deepest.id_A)} and {names.GetName(deepest.id_B)} overlap by "
-            f"{deepest.depth * 1000:.1f} mm (more than {limit * 1000:g} mm) at t = "
-            f"{scene_graph_context.get_time():.3f} s: the contact has failed")
+    depth, a, b = overlap
+    return (f"{a} and {b} overlap by {depth * 1000:.1f} mm (more than {limit * 1000:g} mm) at "
+            f"t = {scene_graph_context.get_time():.3f} s: the contact has failed")
 
 
 def _collect_log(grasp: GraspDiagram, context) -> TrialLog:
