@@ -325,6 +325,23 @@ def _cmd_diagram(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_object_options(parser: argparse.ArgumentParser, error: str) -> None:
+    """``--object`` and the pose-error options (``error`` names them in the help)."""
+    parser.add_argument("--object", help="object name (see `adagrasp objects`)")
+    parser.add_argument("--dx-mm", dest="dx_mm", type=float, help=f"{error} along x, mm")
+    parser.add_argument("--dy-mm", dest="dy_mm", type=float, help=f"{error} along y, mm")
+    parser.add_argument("--dtheta-deg", dest="dtheta_deg", type=float,
+                        help=f"{error} about the object's z axis, degrees")
+
+
+def _add_view_options(parser: argparse.ArgumentParser) -> None:
+    """``--html``, ``--meshcat`` and ``--port``."""
+    parser.add_argument("--html", help="write a self-contained Meshcat replay here")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="live view on localhost (prints the URL), paced at real time")
+    parser.add_argument("--port", type=int, help="Meshcat port (default: first free from 7000)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="adagrasp", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -332,18 +349,11 @@ def _parser() -> argparse.ArgumentParser:
     trial = commands.add_parser("grasp", help="simulate one grasp trial and judge it")
     trial.add_argument("scenario", nargs="?",
                        help="a Scenario YAML file (see diagrams/grasp_*.yaml)")
-    trial.add_argument("--object", help="object name (see `adagrasp objects`)")
+    _add_object_options(trial, "true pose error")
     trial.add_argument("--strategy", help="impedance, force_coordination or adaptive")
-    trial.add_argument("--dx-mm", dest="dx_mm", type=float, help="true pose error along x, mm")
-    trial.add_argument("--dy-mm", dest="dy_mm", type=float, help="true pose error along y, mm")
-    trial.add_argument("--dtheta-deg", dest="dtheta_deg", type=float,
-                       help="true pose error about the object's z axis, degrees")
     trial.add_argument("--seed", type=int, help="seed of the sensor noise")
-    trial.add_argument("--html", help="write a self-contained Meshcat replay here")
+    _add_view_options(trial)
     trial.add_argument("--plot", help="write the fingertip/force/state-function figure (PNG)")
-    trial.add_argument("--meshcat", action="store_true",
-                       help="live view on localhost (prints the URL), paced at real time")
-    trial.add_argument("--port", type=int, help="Meshcat port (default: first free from 7000)")
     trial.add_argument("--json", action="store_true", help="print the result as one JSON object")
     trial.set_defaults(run=_cmd_grasp)
 
@@ -388,17 +398,10 @@ def _parser() -> argparse.ArgumentParser:
 
     show = commands.add_parser("show", help="simulate the open hand over an object")
     show.add_argument("--scenario", help="a SceneConfig YAML file (see diagrams/)")
-    show.add_argument("--object", help="object name (see `adagrasp objects`)")
-    show.add_argument("--dx-mm", dest="dx_mm", type=float, help="pose error along x, mm")
-    show.add_argument("--dy-mm", dest="dy_mm", type=float, help="pose error along y, mm")
-    show.add_argument("--dtheta-deg", dest="dtheta_deg", type=float,
-                      help="pose error about the object's z axis, degrees")
+    _add_object_options(show, "pose error")
     show.add_argument("--time-step", type=float, help="plant time step, s")
     show.add_argument("--duration", type=float, default=1.0, help="simulated time, s")
-    show.add_argument("--html", help="write a self-contained Meshcat replay here")
-    show.add_argument("--meshcat", action="store_true",
-                      help="live view on localhost (prints the URL), paced at real time")
-    show.add_argument("--port", type=int, help="Meshcat port (default: first free from 7000)")
+    _add_view_options(show)
     show.set_defaults(run=_cmd_show)
 
     listing = commands.add_parser("objects", help="list the object database")
