@@ -110,10 +110,14 @@ class CampaignConfig:
             raise ValueError(f"scenario: {error}") from None
         return self
 
+    def to_json(self) -> str:
+        """The whole configuration as canonical JSON (what a results store records, and what
+        :func:`config_from_json` reads back)."""
+        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+
     def digest(self) -> str:
-        """A hash of the whole configuration: a results store holds one campaign."""
-        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """A hash of :meth:`to_json`: a results store holds one campaign."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
 
 
 def _check_range(r: ErrorRange, where: str) -> None:
@@ -153,7 +157,7 @@ def load_campaign(path: str | Path) -> CampaignConfig:
 
 
 def config_from_json(text: str) -> CampaignConfig:
-    """The :class:`CampaignConfig` a results store recorded (``dataclasses.asdict`` as JSON)."""
+    """The :class:`CampaignConfig` a results store recorded (:meth:`CampaignConfig.to_json`)."""
     from pydrake.common.yaml import yaml_load_typed
 
     return yaml_load_typed(schema=CampaignConfig, data=text)
@@ -192,10 +196,6 @@ class TrialSpec:
     index: int
     strategy: str
     scenario: Scenario
-
-    def scenario_json(self) -> str:
-        """The scenario as JSON text (which ``yaml_load_typed`` reads back)."""
-        return json.dumps(asdict(self.scenario), sort_keys=True)
 
 
 def draw_error(config: CampaignConfig, name: str, band: ErrorRange,

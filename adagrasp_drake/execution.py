@@ -37,7 +37,7 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
             runner: str = DEFAULT_RUNNER) -> TrialRow:
     """Run ``spec``'s trial in a new process and return its row (never raises)."""
     started, clock = _now(), time.monotonic()
-    task = json.dumps({"runner": runner, "scenario": json.loads(spec.scenario_json())})
+    task = json.dumps({"runner": runner, "scenario": asdict(spec.scenario)})
     status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
         out = Path(folder) / "answer.json"
@@ -103,7 +103,7 @@ def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str
     start = time.monotonic()
     try:
         with ResultsStore(store_path, config_hash=digest, create=True,
-                          config_text=json.dumps(asdict(config), sort_keys=True)) as store:
+                          config_text=config.to_json()) as store:
             if retry_unfinished:
                 store.forget(("error", "timeout", "crashed"))
             stored = store.keys()
