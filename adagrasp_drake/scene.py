@@ -163,8 +163,7 @@ def real_object(obj: objects.ObjectModel, *, mass_scale: float = 1.0,
                 friction_scale: float = 1.0) -> objects.ObjectModel:
     """The object the plant simulates for the model ``obj``: its density (so its mass and inertia)
     times ``mass_scale`` and both its friction coefficients (fingertip, table) times
-    ``friction_scale``; ``obj`` itself when both are 1. Raises ValueError (naming the field) for
-    coefficients the contact pairs cannot reach."""
+    ``friction_scale``; ``obj`` itself when both are 1."""
     if mass_scale == 1.0 and friction_scale == 1.0:
         return obj
     return replace(obj, density=obj.density * mass_scale,
