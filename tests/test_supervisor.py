@@ -446,22 +446,15 @@ def test_pregrasp_ignores_unplanned_fingers():
     assert m.phase == "grasp"
 
 
-def test_pregrasp_adaptive_rotating_requests_all_components_with_a_new_id():
-    run = Run("adaptive", rotating=True)
+@pytest.mark.parametrize("rotating, components, code", [(True, "all", 0), (False, "angle", 1)])
+def test_pregrasp_adaptive_first_requests_all_components_or_the_angle_with_a_new_id(
+        rotating, components, code):
+    run = Run("adaptive", rotating=rotating)
     run.to_pregrasp()
     m = run.settle(2.0)
     assert m.phase == "estimate"
-    assert m.request == (1, COMPONENTS.index("all"), 0.0, 0.0, 0.0)
-    assert COMPONENTS.index("all") == 0
-
-
-def test_pregrasp_adaptive_non_rotating_first_requests_the_angle():
-    run = Run("adaptive", rotating=False)
-    run.to_pregrasp()
-    m = run.settle(2.0)
-    assert m.phase == "estimate"
-    assert m.request == (1, COMPONENTS.index("angle"), 0.0, 0.0, 0.0)
-    assert COMPONENTS.index("angle") == 1
+    assert m.request == (1, COMPONENTS.index(components), 0.0, 0.0, 0.0)
+    assert COMPONENTS.index(components) == code
 
 
 def test_pregrasp_adaptive_non_rotating_after_arm_move_requests_position_with_compensation():
