@@ -20,7 +20,7 @@ def test_a_trajectory_passes_its_waypoints_at_rest_at_both_ends_below_the_speed_
     rng = np.random.default_rng(5)
     waypoints = np.cumsum(rng.uniform(-0.3, 0.3, (4, 7)), axis=0)
     trajectory = joint_trajectory(waypoints, 2.0)
-    assert trajectory.start_time() == 2.0
+    assert trajectory.start_time() == 2.0  # exact: the given start, stored as a break
     for t, q in zip(trajectory.get_segment_times(), waypoints):
         assert trajectory.value(t).reshape(-1) == pytest.approx(q, abs=1e-12)
     for t in (trajectory.start_time(), trajectory.end_time()):
@@ -48,6 +48,7 @@ def test_controller_holds_until_a_new_goal_then_moves_to_it_once():
     port.FixValue(context, AbstractValue.Make(None))
     simulator = Simulator(controller, context)
     simulator.AdvanceTo(0.05)
+    # exact zeros: the held q_initial and the velocity the controller assigns when not moving
     assert not controller.GetOutputPort("desired_state").Eval(context).any()
     assert controller.GetOutputPort("done").Eval(context)[0] == 1.0
     goal = np.full(7, 0.2)
@@ -64,6 +65,7 @@ def test_controller_holds_until_a_new_goal_then_moves_to_it_once():
     assert controller.GetOutputPort("done").Eval(context)[0] == 1.0
 
 
+@pytest.mark.slow
 def test_the_arm_lifts_the_palm_100_mm_on_a_straight_line():
     builder = DiagramBuilder()
     scene = add_scene(builder, SceneConfig(object="sphere_d72"))

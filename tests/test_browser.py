@@ -35,6 +35,8 @@ from adagrasp_drake.finger_control import CONTACT, FREE, GRASP
 from adagrasp_drake.objects import OBJECT_RGBA
 from adagrasp_drake.systems.fingertip_colors import STATE_COLORS
 
+pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
+
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = ROOT / "test-artifacts"
 CHROMIUM = Path("/usr/bin/chromium")

@@ -92,6 +92,7 @@ def test_a_trial_error_depends_on_its_own_coordinates_only():
     large = CampaignConfig(objects=["sphere_d72", "cuboid_50x50x100"], trials_per_cell=4, seed=5)
     a = {s.key: s.scenario for s in plan_trials(small.validate())}
     b = {s.key: s.scenario for s in plan_trials(large.validate())}
+    # exact: draw_error is the same function on the same coordinates, in one process
     assert a and all(b[k] == v for k, v in a.items())
     other_seed = {s.key: s.scenario for s in plan_trials(replace(small, seed=6).validate())}
     assert all(other_seed[k].pose_error != v.pose_error for k, v in a.items()
@@ -119,6 +120,8 @@ def test_errors_lie_in_their_range_with_angles_clipped_to_the_symmetry():
 def test_default_ranges_follow_the_compensation_rule():
     rule = rule_for("cuboid_50x50x100")
     small, medium, large = object_ranges("cuboid_50x50x100", CampaignConfig())
+    # exact: the rule's numbers pass through min() unchanged, and degrees(pi / 4) is one IEEE
+    # multiplication giving 45.0; a rotating body's angle is round(u * 0.0, 3) + 0.0 = 0.0
     assert (small.shift_min_mm, small.shift_max_mm) == (0.0, rule.eps1_mm)
     assert (medium.shift_min_mm, medium.shift_max_mm) == (rule.eps1_mm, rule.eps2_mm)
     assert (large.shift_min_mm, large.shift_max_mm) == (rule.eps2_mm, 50.0)
@@ -194,6 +197,7 @@ def test_a_store_refuses_another_campaign_and_files_that_are_no_store(tmp_path):
 
 # --- failures inside trials ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_raising_trial_is_stored_as_error_and_the_others_still_run(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     config = load_campaign(_write(tmp_path))
@@ -235,6 +239,7 @@ def uninterrupted(tmp_path_factory):
     return store
 
 
+@pytest.mark.slow
 def test_the_campaign_stores_every_planned_trial_once(uninterrupted):
     planned = {s.key for s in plan_trials(load_campaign(_write(uninterrupted.parent)))}
     results = _results(uninterrupted)
@@ -246,6 +251,7 @@ def test_the_campaign_stores_every_planned_trial_once(uninterrupted):
     assert hashes == {load_campaign(_write(uninterrupted.parent)).digest()}
 
 
+@pytest.mark.slow
 def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupted, tmp_path):
     config = _write(tmp_path)
     store = tmp_path / "tiny.sqlite"
@@ -274,6 +280,8 @@ def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupte
                            capture_output=True, text=True, timeout=900)
     assert again.returncode == 0, again.stderr
     assert f"{len(before)} already stored, {4 - len(before)} run now" in again.stdout
+    # exact: a trial is a deterministic function of its seeded scenario, and both stores were
+    # computed by the same code on this machine (timings left out)
     assert _results(store) == _results(uninterrupted)
     with ResultsStore(store) as s:
         assert all(started[r.key] == r.started_at for r in s.rows() if r.key in started)
@@ -300,6 +308,7 @@ def _count(store: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_path):
     from dask.distributed import LocalCluster
 
@@ -309,11 +318,12 @@ def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_pat
         run = run_campaign(load_campaign(_write(tmp_path)), store, backend="dask",
                            scheduler=cluster.scheduler_address, progress=False)
     assert (run.planned, run.ran) == (4, 4)
-    assert _results(store) == _results(uninterrupted)
+    assert _results(store) == _results(uninterrupted)  # exact: as in the resume test above
 
 
 # --- the report ---------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys):
     assert cli.main(["report", str(uninterrupted), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -337,6 +347,7 @@ def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys)
     assert (tmp_path / "tiny.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_the_report_of_unfinished_trials_counts_them_as_failures(uninterrupted, tmp_path):
     from adagrasp_drake.execution import make_row
 

@@ -19,9 +19,14 @@ def _rule(**kwargs):
 def test_three_intervals_on_the_shift():
     rule = _rule()
     assert decide(rule, PoseError(0.004, 0.0), rotating=True).action == "none"
+    # at eps1 exactly: exact, hypot(0, y) = |y| and 5.0 / 1000 == 0.005
     assert decide(rule, PoseError(0.0, 0.005), rotating=True).action == "none"
     assert decide(rule, PoseError(0.006, 0.0), rotating=True).action == "fingers"
-    assert decide(rule, PoseError(0.009, 0.012), rotating=True).action == "fingers"  # 15 mm
+    # At eps2 exactly: hypot(0, y) = |y| and 15.0 / 1000 == 0.015, so the boundary is exact.
+    # (A 9-12-15 mm shift would depend on the last bit of hypot: 0.009² + 0.012² > 0.015².)
+    assert decide(rule, PoseError(0.0, 0.015), rotating=True).action == "fingers"
+    # The Euclidean shift (14.9 mm), not |dx| + |dy| (20.8 mm), is compared with eps2.
+    assert decide(rule, PoseError(0.0089, 0.0119), rotating=True).action == "fingers"
     far = decide(rule, PoseError(0.012, 0.012), rotating=True)
     assert far.action == "arm" and "eps2 = 15 mm" in far.reason
 

@@ -101,6 +101,7 @@ def test_paper_sphere_at_15_minus_10_mm_is_recovered_from_four_contacts():
     points, _, _ = _world_contacts(obj, side_surface_points(obj, SPHERE_4), error, YAWED)
     estimate = estimate_pose_error(obj, YAWED, points)
     _assert_exact(obj, estimate, error)
+    # exact: a rotating body's dtheta is the constant 0.0, and as_pose_error passes values through
     assert estimate.dtheta == 0.0
     assert estimate.as_pose_error() == PoseError(estimate.dx, estimate.dy, 0.0)
 
@@ -180,7 +181,7 @@ def test_two_contacts_are_refused_with_zero_numbers():
     assert not estimate.valid
     assert "at least 3 contacts, got 2" in estimate.reason
     numbers = (estimate.dx, estimate.dy, estimate.dtheta, estimate.residual_rms)
-    assert numbers == (0.0, 0.0, 0.0, 0.0)
+    assert numbers == (0.0, 0.0, 0.0, 0.0)  # exact: a refusal sets the constants 0.0
     assert estimate.as_pose_error() == PoseError(0.0, 0.0, 0.0)
 
 
@@ -279,7 +280,7 @@ def test_thumb_against_four_fingers_cannot_see_the_shift_along_the_faces(with_no
     assert not estimate.valid
     assert "parallel" in estimate.reason
     assert estimate.undetermined == ("dy",)
-    assert (estimate.dx, estimate.dy, estimate.dtheta) == (0.0, 0.0, 0.0)
+    assert (estimate.dx, estimate.dy, estimate.dtheta) == (0.0, 0.0, 0.0)  # exact: refused, zeros
 
 
 def test_turned_cuboid_reports_the_undetermined_shift_as_a_direction():
@@ -355,13 +356,15 @@ def test_two_stage_cuboid_angle_first_then_position_after_the_correction():
     assert first.valid, first.reason
     assert first.dtheta == pytest.approx(error.dtheta, abs=1e-8)
     assert len(first.undetermined) == 1 and "shift along" in first.undetermined[0]
+    # exact: undetermined components are set to 0.0 (the null direction has dx, dy parts of
+    # about 0.4 and 0.9, far above the 1e-6 that decides it)
     assert (first.dx, first.dy) == (0.0, 0.0)
     # The arm turns the hand by the angle; the second pre-grasp touches three faces.
     corrected = PoseError(error.dx, error.dy, 0.0)
     points, _, _ = _world_contacts(obj, side_surface_points(obj, CUBOID_5), corrected, YAWED)
     second = estimate_pose_error(obj, YAWED, points, components="position")
     _assert_exact(obj, second, corrected)
-    assert second.dtheta == 0.0
+    assert second.dtheta == 0.0  # exact: the "position" stage reports the constant 0.0
 
 
 def test_angle_stage_reports_a_determined_shift_too():
@@ -411,6 +414,7 @@ def test_cramer_rao_bound_rejects_bad_sigma_and_points():
 
 
 def test_default_threshold_is_3_mm_and_estimates_are_plain_data():
+    # exact: a constant, and values passed through unchanged
     assert DEFAULT_OUTLIER_THRESHOLD == 0.003
     estimate = PoseErrorEstimate(0.001, 0.002, 0.0, 0.0, (0, 1, 2), (), True, "")
     assert estimate.as_pose_error() == PoseError(0.001, 0.002, 0.0)

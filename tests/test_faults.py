@@ -11,6 +11,8 @@ import pytest
 from adagrasp_drake.scenario import Scenario
 from adagrasp_drake.trial import run_trial
 
+pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
+
 
 def _trial(obj: str, **faults) -> dict:
     scenario = Scenario(object=obj, strategy="adaptive")

@@ -63,6 +63,8 @@ def test_reach_from_off_the_line_goes_to_the_line_start_first():
 def test_touch_switches_to_contact_after_exactly_the_debounce_samples():
     cmd = _command()
     state = _run(FingerState(), cmd, 0.0, 50)
+    # exact: the force fed in is the same touch_threshold() of the same input, so the code's
+    # F_n >= F_on holds at equality
     F_on = GAINS.touch_threshold(cmd.contact_force)
     state = _run(state, cmd, F_on, GAINS.debounce - 1)
     assert state.s == FREE
@@ -191,7 +193,7 @@ def test_impedance_only_never_switches_and_stops_at_the_planned_point():
 def test_state_packs_and_unpacks_unchanged():
     state = _run(FingerState(), _command(), 0.3, 7)
     again = FingerState.unpack(state.pack())
-    assert np.array_equal(again.pack(), state.pack())
+    assert np.array_equal(again.pack(), state.pack())  # exact: values copied, no arithmetic
     assert state.pack().shape == (FingerState.SIZE,)
 
 
@@ -258,7 +260,7 @@ def test_bad_gains_are_rejected_naming_the_field():
 
 
 def test_touch_threshold_is_at_most_a_fraction_of_the_contact_force():
-    assert GAINS.touch_threshold(5.0) == GAINS.on_force
+    assert GAINS.touch_threshold(5.0) == GAINS.on_force  # exact: min() returns on_force itself
     assert GAINS.touch_threshold(0.1) == pytest.approx(GAINS.touch_fraction * 0.1)
     assert GAINS.release_threshold(0.05) < GAINS.touch_threshold(0.05)
 

@@ -240,6 +240,7 @@ def test_before_the_first_update_the_desired_state_is_the_measured_one(fixed):
     out = _outputs(fixed, fixed.make(HandCommand()))
     assert np.allclose(_finger_q(fixed, out["desired_state"], FINGER_NAME), Q_START)
     assert np.allclose(out["desired_state"][15:], 0.0)
+    # exact: the state function holds the int flags FREE/CONTACT/GRASP/MISSED (here all FREE)
     assert np.array_equal(out["state_function"], np.zeros(5))
 
 
@@ -331,6 +332,7 @@ def free_space():
     return _simulate(contact_height=0.1, duration=(GAP + OVERTRAVEL) / SPEED + 0.3)
 
 
+@pytest.mark.slow
 def test_free_space_reach_follows_the_line_within_1_mm_and_ends_within_half_a_mm(free_space):
     r = free_space
     I_c, E_c = r.cmd.tip_line
@@ -347,6 +349,7 @@ def test_free_space_reach_follows_the_line_within_1_mm_and_ends_within_half_a_mm
     assert np.all(r.s[k:] == MISSED)
 
 
+@pytest.mark.slow
 def test_an_unreachable_line_gives_missed_within_the_overtravel_without_error():
     d_B = np.array([0.0, 0.0, -1.0])  # towards the palm: out of reach 10 mm from the start
     duration = (GAP + OVERTRAVEL) / SPEED
@@ -365,6 +368,7 @@ def pressed_wall(request):
                                     contact_force=request.param)
 
 
+@pytest.mark.slow
 def test_touch_switches_within_debounce_plus_one_periods(pressed_wall):
     F_c, r = pressed_wall
     F_on = r.gains.touch_threshold(F_c)
@@ -377,6 +381,7 @@ def test_touch_switches_within_debounce_plus_one_periods(pressed_wall):
     assert 0 < delay <= (r.gains.debounce + 1) * PERIOD + 1e-9
 
 
+@pytest.mark.slow
 def test_force_overshoot_and_steady_force_at_the_setpoint(pressed_wall):
     F_c, r = pressed_wall
     last = r.t > r.t[-1] - 0.3
@@ -389,6 +394,7 @@ def test_force_overshoot_and_steady_force_at_the_setpoint(pressed_wall):
     assert np.all(r.s[_first(r.s == CONTACT):] == CONTACT)
 
 
+@pytest.mark.slow
 def test_grasp_on_a_welded_block_gives_the_grasp_force_from_stiffness():
     grasp_at = GAP / SPEED + 0.4
     r = _simulate(contact_height=0.1, duration=grasp_at + 0.8, wall=True, contact_force=0.2,
@@ -433,6 +439,7 @@ def _moved_after_touch(r, F_on):
     return float(np.max(np.linalg.norm(r.object_xyz[hold] - r.object_xyz[k], axis=1))), r.t[k]
 
 
+@pytest.mark.slow
 def test_holding_the_default_contact_force_barely_moves_free_objects(on_table):
     obj, h, F_c, runs = on_table
     F_on = runs[False].gains.touch_threshold(F_c)
@@ -451,6 +458,7 @@ def test_holding_the_default_contact_force_barely_moves_free_objects(on_table):
     assert baseline > 5 * hybrid and baseline > 0.05e-3
 
 
+@pytest.mark.slow
 def test_the_four_times_stiffer_thumb_holds_the_contact_force_too(monkeypatch):
     """The force loop divides by each finger's own compliance, so the thumb needs no retuning."""
     import sys

@@ -37,6 +37,7 @@ def test_each_state_has_its_own_colour_far_in_hue_from_the_object_orange():
 @pytest.mark.parametrize("s, state", [(0.0, FREE), (1.0, CONTACT), (2.0, GRASP),
                                       (-1.0, MISSED), (1.04, CONTACT)])
 def test_state_color_maps_state_function_values(s, state):
+    # exact here and below: the colours are STATE_COLORS' constants, passed through
     assert state_color(s) == STATE_COLORS[state]
 
 

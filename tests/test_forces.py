@@ -44,7 +44,7 @@ def test_thumb_opposing_four_fingers_holds_twice_the_weight_within_cones_and_lim
     points, normals = thumb_and_four_fingers()
     result = grasp_forces(points, normals, 1.0, mass=0.2, center=np.zeros(3))
     assert_holds(result, points, normals, 1.0, 0.2, np.zeros(3))
-    assert result.safety_factor == 2.0
+    assert result.safety_factor == 2.0  # exact: the default argument, passed through
     # The thumb balances the fingers' inward push: it carries the largest normal force.
     assert int(np.argmax(result.normal_forces)) == 4
 

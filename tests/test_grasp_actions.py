@@ -36,7 +36,7 @@ def test_the_sphere_without_its_little_finger_still_has_force_closure_and_new_fo
     normals = np.array([lines[i].d for i in kept])
     assert rest.dq == pytest.approx(grasp_quality(obj, points, normals)) and rest.dq < 0.0
     little = plan.finger_names.index("little")
-    assert rest.grasp_forces[little] == 0.0
+    assert rest.grasp_forces[little] == 0.0  # exact: assigned to a dropped finger
     expected = grasp_forces(points, normals, obj.friction_fingertip, mass=obj.mass,
                             center=obj.p_OCm).normal_forces
     assert [rest.grasp_forces[i] for i in kept] == pytest.approx(
@@ -47,6 +47,9 @@ def test_the_sphere_without_its_little_finger_still_has_force_closure_and_new_fo
 @pytest.mark.parametrize("dropped", [("thumb",), ("middle",), ("ring",)])
 def test_the_block_loses_force_closure_with_any_of_its_three_fingers(dropped):
     _, _, _, rest = _remaining("block_31x62x100", dropped)
+    # exact at 0: without the middle finger two fingers are left, whose wrench hull is flat
+    # (rank 5) with the origin on it; q_distance then returns 0.0 itself (its tolerances are
+    # 1e-12 and 1e-9 of the wrench scale), not a rounded 0
     assert rest.dq >= 0.0
 
 

@@ -200,6 +200,8 @@ def test_the_vectorised_workspace_test_agrees_with_the_finger_kinematics():
     targets = np.array([FINGER.forward(x) for x in q]) + rng.normal(scale=0.002, size=(3000, 3))
     expected = np.array([FINGER.is_reachable(p) for p in targets])
     assert 0.1 < expected.mean() < 0.9
+    # exact: within 1e-3 rad or 1e-6 m of a limit reachable_many calls is_reachable itself, and
+    # elsewhere those margins far exceed its table's error, so the booleans agree on any CPU
     np.testing.assert_array_equal(reachable_many(targets), expected)
 
 

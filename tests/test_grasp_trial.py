@@ -19,6 +19,8 @@ from adagrasp_drake.pose import PoseError
 from adagrasp_drake.scenario import load_scenario
 from adagrasp_drake.trial import run_trial
 
+pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
+
 EXPERIMENTS = ("sphere_finger", "sphere_arm", "cylinder", "block")
 """``diagrams/grasp_{name}.yaml``."""
 BASELINE = {"sphere_finger": "force_coordination", "sphere_arm": "force_coordination",
@@ -95,15 +97,28 @@ def test_the_estimate_is_within_3_mm_and_4_degrees_of_the_truth(adaptive, name):
     assert abs(estimated["dtheta_deg"] - true["dtheta_deg"]) < 4.0
 
 
+JSON_HALF_DIGIT = 0.0005
+"""Half the last digit of an estimate in the JSON (0.001 mm, 0.001 degrees)."""
+
+
+def _rule_actions(obj, estimate: dict) -> set[str]:
+    """The rule's actions for every error the JSON ``estimate`` may stand for: the supervisor
+    decided on the unrounded estimate, within half a last digit of the written one (a null
+    component is 0). One action unless a rule threshold lies within that rounding."""
+    rule = rule_for(obj.name)
+    around = [(0.0,) if v is None else (v - JSON_HALF_DIGIT, v, v + JSON_HALF_DIGIT)
+              for v in (estimate["dx_mm"], estimate["dy_mm"], estimate["dtheta_deg"])]
+    return {decide(rule, PoseError.from_user(dx, dy, dtheta), rotating=obj.rotating).action
+            for dx in around[0] for dy in around[1] for dtheta in around[2]}
+
+
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_the_compensation_is_the_one_the_rule_chooses_for_the_first_estimate(adaptive, name):
     result = adaptive[name]
     obj = objects.get(result["object"])
-    first = result["estimates"][0]
-    error = PoseError.from_user(first["dx_mm"] or 0.0, first["dy_mm"] or 0.0,
-                                first["dtheta_deg"] or 0.0)
-    assert result["decisions"][0] == decide(rule_for(obj.name), error,
-                                            rotating=obj.rotating).action
+    # the JSON rounds the estimate: an estimate within that rounding of a threshold may go
+    # either way; elsewhere the rule's one action
+    assert result["decisions"][0] in _rule_actions(obj, result["estimates"][0])
     expected = {"none": "none", "fingers": "finger", "arm": "arm"}[result["decisions"][0]]
     assert result["compensation"] == expected
 
@@ -138,7 +153,7 @@ def test_every_strategy_succeeds_at_zero_error(zero_error, strategy):
 def test_the_result_is_plain_json_with_every_field(adaptive):
     result = adaptive["sphere_finger"]
     text = json.dumps(result)
-    assert json.loads(text) == result
+    assert json.loads(text) == result  # exact: JSON writes floats as their round-trip repr
     for field in ("object", "strategy", "true_error", "estimated_error", "compensation",
                   "success", "failure_reason", "final_dq", "fingers_in_contact",
                   "object_lift_mm", "pregrasp_object_shift_mm", "phases", "palm_contact",
@@ -172,4 +187,6 @@ def test_the_same_scenario_and_seed_give_the_same_result(zero_error, strategy):
     for volatile in ("wall_time_s", "real_time_factor"):
         first.pop(volatile)
         again.pop(volatile)
+    # exact: the same scenario and seed through the same code in one process (the CLI's JSON
+    # parses back to the same floats)
     assert again == first

@@ -34,7 +34,7 @@ def test_joint_limits_match_the_dlr_hit_hand(hand_plant):
         assert abd.position_upper_limits()[0] == pytest.approx(math.radians(15))
         assert prox.position_upper_limits()[0] == pytest.approx(math.radians(85))
         for joint in (mid, dist):
-            assert joint.position_lower_limits()[0] == 0.0
+            assert joint.position_lower_limits()[0] == 0.0  # exact: the SDF's literal 0
             assert joint.position_upper_limits()[0] == pytest.approx(math.radians(65))
 
 

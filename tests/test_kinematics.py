@@ -85,6 +85,8 @@ def test_joint_points_end_at_forward_kinematics_and_keep_the_link_lengths():
     q = _random_q(rng, 30)
     points = FINGER.joint_points(q)
     assert points.shape == (30, 4, 3)
-    assert np.max(np.abs(points[:, 3] - np.array([FINGER.forward(x) for x in q]))) < 1e-15
+    # m: the same tip centre up to rounding (np.sin/np.cos vectorised vs math.sin/math.cos in
+    # forward: NumPy's SIMD trig may differ from libm by a few ulp on another CPU)
+    assert np.max(np.abs(points[:, 3] - np.array([FINGER.forward(x) for x in q]))) < 1e-12
     lengths = np.linalg.norm(np.diff(points, axis=1), axis=2)
     assert lengths == pytest.approx(np.tile([FINGER.l1, FINGER.l2, FINGER.l3], (30, 1)))

@@ -32,6 +32,7 @@ def test_a_default_map_has_289_squares_with_counts_in_range(sphere_maps):
         assert quality.offsets[-1] == pytest.approx(0.040)
         counts = [quality.count(r) for r in ("out", "grasp", "fc")]
         assert sum(counts) == 289 and all(0 <= c <= 289 for c in counts)
+        # exact: the centres are k * step, and k = 0 gives 0.0
         centre = int(np.flatnonzero((quality.dx == 0) & (quality.dy == 0))[0])
         assert quality.regions[centre] == "fc"  # zero error reproduces the plan
 
@@ -80,6 +81,7 @@ def test_written_maps_are_valid_png_and_csv_and_json_with_equal_numbers(tmp_path
     assert not [p for p in (tmp_path / "maps").iterdir() if p.name.startswith(".")]
     rows, document = _read_files(tmp_path / "maps", SPHERE)
     assert len(rows) == len(document["rows"]) == 2 * 289
+    # exact: both files write the same floats as Python's shortest round-trip repr
     for row, entry in zip(rows, document["rows"]):
         for column in ("dx_mm", "dy_mm", "dtheta_deg"):
             assert float(row[column]) == entry[column]
@@ -96,6 +98,8 @@ def test_written_maps_are_valid_png_and_csv_and_json_with_equal_numbers(tmp_path
 def test_a_non_rotating_body_gets_an_angle_sweep_over_its_symmetry_range(tmp_path):
     obj = objects.get(BOX)
     sweep = maps.angle_sweep(obj, step_deg=45.0, range_m=0.010, step_m=0.005)
+    # exact: integer multiples of the 45° step, rounded to 1e-9° by angle_sweep; the CSV's
+    # angles are rounded to 1e-6° (maps._deg)
     np.testing.assert_array_equal(sweep.dtheta_deg, [-90.0, -45.0, 0.0, 45.0, 90.0])
     assert all(m.squares == 25 for m in sweep.direct + sweep.compensated)
     assert sweep.counts("direct")[2] >= 1  # zero error is force closure
@@ -123,6 +127,7 @@ def test_bad_map_arguments_are_refused_with_the_field_named(kwargs, field):
 def test_tolerated_radius_is_the_largest_shift_before_the_first_failing_square():
     shift = np.array([0.0, 0.005, 0.005, 0.00707, 0.010, 0.0112, 0.050])
     ok = np.array([True, True, True, True, False, True, False])
+    # exact: the radius is one of the given shifts, passed through
     assert maps._tolerated_radius(shift, ok, 0.040) == (0.00707, False)
     assert maps._tolerated_radius(shift, np.ones(7, bool) & (shift < 0.04), 0.040) == (0.0112, True)
     assert maps._tolerated_radius(shift, ~np.ones(7, bool), 0.040) == (0.0, False)
@@ -132,6 +137,8 @@ def test_derived_rule_of_the_sphere_has_eps1_at_most_eps2_on_the_grid():
     rule = maps.derive_compensation(objects.get(SPHERE))
     assert 0.0 <= rule.eps1_mm <= rule.eps2_mm <= 40.0
     assert len(rule.sector_eps1_mm) == len(rule.sector_eps2_mm) == 8
+    # exact: every value is a grid distance rounded to 1 µm by derive_compensation (far from a
+    # rounding tie: 5 sqrt(i² + j²) mm), so the rounding hides its last bit
     assert rule.eps1_mm == min(rule.sector_eps1_mm)
     assert all(a <= b for a, b in zip(rule.sector_eps1_mm, rule.sector_eps2_mm))
     grid = {round(5.0 * math.hypot(i, j), 3) for i in range(9) for j in range(9)}
@@ -141,7 +148,7 @@ def test_derived_rule_of_the_sphere_has_eps1_at_most_eps2_on_the_grid():
 
 def test_the_compensation_table_loads_typed_and_covers_the_catalog():
     table = maps.load_compensation_table(TABLE)
-    assert table.step_mm == 5.0 and table.range_mm == 40.0
+    assert table.step_mm == 5.0 and table.range_mm == 40.0  # exact: numbers read from the file
     assert len(table.sector_directions_deg) == 8
     names = [r.object for r in table.objects] + [f.object for f in table.failures]
     assert sorted(names) == sorted(o.name for o in objects.catalog())

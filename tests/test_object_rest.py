@@ -6,6 +6,8 @@ from adagrasp_drake import objects
 from adagrasp_drake.rest import rest_drift
 from adagrasp_drake.scene import PoseErrorConfig, SceneConfig
 
+pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
+
 NAMES = [o.name for o in objects.catalog()]
 
 

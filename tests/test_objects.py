@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,11 @@ ONE_PER_KIND = (
 )
 ROTATING_KINDS = [name for name in ONE_PER_KIND if objects.get(name).rotating]
 MESHED = [obj for obj in CATALOG if obj.mesh_obj() is not None]
+ROUNDING_M = 1e-12
+"""Tolerance (m) on a distance or point computed in floating point against a hand-computed one:
+far above rounding (~1e-17 m on these ~0.1 m objects, times a few operations of norms, BLAS
+matrix products, square roots and NumPy's CPU-dispatched trigonometry), far below any geometric
+error a test looks for."""
 
 
 def _cloud(obj, n, seed):
@@ -66,6 +72,8 @@ def test_catalog_has_30_unique_names_six_per_shape_in_a_fixed_order():
 
 
 def test_catalog_holds_the_papers_objects_with_their_sizes():
+    # exact: each size is whole mm / 1000 (or / 2000), one correctly rounded division whose
+    # result is the double nearest the decimal literal
     for name in PAPER_OBJECTS:
         assert objects.get(name) in CATALOG
     assert objects.get("sphere_d72").radius == 0.036
@@ -97,6 +105,8 @@ def test_catalog_materials_are_wood_or_plastic_with_rubber_fingertips_and_a_slip
 
 def test_catalog_objects_fit_a_human_sized_hand():
     for obj in CATALOG:
+        # exact: heights are whole mm / 1000 or 2 * (whole mm / 2000); sphere_d40 and the
+        # 200 mm objects sit on the bounds
         assert 0.040 <= obj.height <= 0.200
         if obj.shape in ("sphere", "cylinder", "frustum"):
             section = max(obj.cross_section(z).radius for z in np.linspace(0.0, obj.height, 21))
@@ -105,7 +115,9 @@ def test_catalog_objects_fit_a_human_sized_hand():
             polygon = obj.cross_section(0.0)
             extent = polygon.vertices.max(axis=0) - polygon.vertices.min(axis=0)
             width = extent.min()
-        assert 0.030 <= width <= 0.090, obj.name
+        # m: cylinder_d30 and cuboid_30x45 sit on the lower bound, sphere_d90 (via sqrt(r**2 -
+        # (z - r)**2), libm pow) on the upper one: up to rounding
+        assert 0.030 - ROUNDING_M <= width <= 0.090 + ROUNDING_M, obj.name
 
 
 def test_readme_lists_every_catalog_object():
@@ -241,8 +253,9 @@ def test_prism_maps_onto_itself_under_its_symmetry_period():
     c, s = math.cos(prism.symmetry_period), math.sin(prism.symmetry_period)
     points = _cloud(prism, 500, seed=5)
     rotated = points @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+    # m: the same distances up to rounding of the rotation (BLAS matrix product, libm cos/sin)
     np.testing.assert_allclose(
-        prism.signed_distance(rotated), prism.signed_distance(points), atol=1e-15
+        prism.signed_distance(rotated), prism.signed_distance(points), rtol=0.0, atol=ROUNDING_M
     )
 
 
@@ -250,47 +263,49 @@ def test_prism_maps_onto_itself_under_its_symmetry_period():
 
 
 def test_signed_distance_at_hand_computed_points():
+    # m: hand-computed distances against norms, BLAS products and square roots, up to rounding;
+    # the sphere's centre and bottom point are exact (0 - r, and sqrt(r*r) = r), kept at 1e-15
     sphere = objects.get("sphere_d72")
     assert sphere.signed_distance([0.0, 0.0, 0.036]) == pytest.approx(-0.036, abs=1e-15)
     assert sphere.signed_distance([0.0, 0.0, 0.0]) == pytest.approx(0.0, abs=1e-15)
-    assert sphere.signed_distance([0.03, 0.04, 0.036]) == pytest.approx(0.014, abs=1e-15)
+    assert sphere.signed_distance([0.03, 0.04, 0.036]) == pytest.approx(0.014, abs=ROUNDING_M)
 
     cylinder = objects.get("cylinder_d40_h200")
-    assert cylinder.signed_distance([0.03, 0.0, 0.1]) == pytest.approx(0.01, abs=1e-15)
-    assert cylinder.signed_distance([0.0, 0.0, 0.1]) == pytest.approx(-0.02, abs=1e-15)
-    assert cylinder.signed_distance([0.0, 0.0, 0.195]) == pytest.approx(-0.005, abs=1e-15)
-    assert cylinder.signed_distance([0.0, 0.03, 0.21]) == pytest.approx(math.sqrt(2e-4), abs=1e-15)
-    assert cylinder.signed_distance([0.01, 0.0, -0.004]) == pytest.approx(0.004, abs=1e-15)
+    assert cylinder.signed_distance([0.03, 0.0, 0.1]) == pytest.approx(0.01, abs=ROUNDING_M)
+    assert cylinder.signed_distance([0.0, 0.0, 0.1]) == pytest.approx(-0.02, abs=ROUNDING_M)
+    assert cylinder.signed_distance([0.0, 0.0, 0.195]) == pytest.approx(-0.005, abs=ROUNDING_M)
+    assert cylinder.signed_distance([0.0, 0.03, 0.21]) == pytest.approx(math.sqrt(2e-4), abs=ROUNDING_M)
+    assert cylinder.signed_distance([0.01, 0.0, -0.004]) == pytest.approx(0.004, abs=ROUNDING_M)
 
     cone = objects.get("cone_d60_h100")
     slant = math.hypot(0.1, 0.03)
-    assert cone.signed_distance([0.0, 0.0, 0.11]) == pytest.approx(0.01, abs=1e-15)  # above the apex
+    assert cone.signed_distance([0.0, 0.0, 0.11]) == pytest.approx(0.01, abs=ROUNDING_M)  # above the apex
     # On the axis at z = 0.05 the side is nearer than the bottom: distance (0.1 - z) * 0.03 / slant.
-    assert cone.signed_distance([0.0, 0.0, 0.05]) == pytest.approx(-0.05 * 0.03 / slant, abs=1e-15)
+    assert cone.signed_distance([0.0, 0.0, 0.05]) == pytest.approx(-0.05 * 0.03 / slant, abs=ROUNDING_M)
     # Beyond the bottom rim, below the side's normal cone: distance to the rim circle.
-    assert cone.signed_distance([0.0, 0.035, -0.012]) == pytest.approx(0.013, abs=1e-15)
+    assert cone.signed_distance([0.0, 0.035, -0.012]) == pytest.approx(0.013, abs=ROUNDING_M)
 
     frustum = objects.get("frustum_d60_d30_h100")
     # Outward along the side normal from the mid-height rim point (r = 0.0225).
     n = np.array([0.1, 0.015]) / math.hypot(0.1, 0.015)
     r, z = np.array([0.0225, 0.05]) + 0.007 * n
-    assert frustum.signed_distance([0.0, -r, z]) == pytest.approx(0.007, abs=1e-15)
-    assert frustum.signed_distance([0.0, 0.0, 0.099]) == pytest.approx(-0.001, abs=1e-15)
+    assert frustum.signed_distance([0.0, -r, z]) == pytest.approx(0.007, abs=ROUNDING_M)
+    assert frustum.signed_distance([0.0, 0.0, 0.099]) == pytest.approx(-0.001, abs=ROUNDING_M)
 
     cuboid = objects.get("cuboid_40x60x200")
-    assert cuboid.signed_distance([0.0, 0.0, 0.1]) == pytest.approx(-0.02, abs=1e-15)
-    assert cuboid.signed_distance([0.023, 0.034, 0.2]) == pytest.approx(0.005, abs=1e-15)
-    assert cuboid.signed_distance([0.023, 0.034, 0.212]) == pytest.approx(0.013, abs=1e-15)
-    assert cuboid.signed_distance([0.0, -0.029, 0.15]) == pytest.approx(-0.001, abs=1e-15)
+    assert cuboid.signed_distance([0.0, 0.0, 0.1]) == pytest.approx(-0.02, abs=ROUNDING_M)
+    assert cuboid.signed_distance([0.023, 0.034, 0.2]) == pytest.approx(0.005, abs=ROUNDING_M)
+    assert cuboid.signed_distance([0.023, 0.034, 0.212]) == pytest.approx(0.013, abs=ROUNDING_M)
+    assert cuboid.signed_distance([0.0, -0.029, 0.15]) == pytest.approx(-0.001, abs=ROUNDING_M)
 
     prism = objects.get("prism_s50_h120")
     inradius = 0.05 / (2.0 * math.sqrt(3.0))
-    assert prism.signed_distance([0.0, 0.0, 0.06]) == pytest.approx(-inradius, abs=1e-15)
+    assert prism.signed_distance([0.0, 0.0, 0.06]) == pytest.approx(-inradius, abs=ROUNDING_M)
     # Straight out from the vertex on +x, inside that vertex's normal cone: distance to the vertex.
     vertex_x = 0.05 / math.sqrt(3.0)
-    assert prism.signed_distance([vertex_x + 0.01, 0.0, 0.06]) == pytest.approx(0.01, abs=1e-15)
-    assert prism.signed_distance([-inradius - 0.004, 0.01, 0.06]) == pytest.approx(0.004, abs=1e-15)
-    assert prism.signed_distance([-inradius - 0.003, 0.0, -0.004]) == pytest.approx(0.005, abs=1e-15)
+    assert prism.signed_distance([vertex_x + 0.01, 0.0, 0.06]) == pytest.approx(0.01, abs=ROUNDING_M)
+    assert prism.signed_distance([-inradius - 0.004, 0.01, 0.06]) == pytest.approx(0.004, abs=ROUNDING_M)
+    assert prism.signed_distance([-inradius - 0.003, 0.0, -0.004]) == pytest.approx(0.005, abs=ROUNDING_M)
 
 
 @pytest.mark.parametrize("obj", CATALOG, ids=lambda obj: obj.name)
@@ -346,17 +361,21 @@ def test_closest_surface_point_takes_one_point_and_gives_edge_and_face_normals()
 
 def test_rotating_cross_sections_are_circles_of_the_known_radius():
     sphere = objects.get("sphere_d72")
-    assert sphere.cross_section(0.0) == Circle(0.0)
-    assert sphere.cross_section(0.036) == Circle(0.036)
-    assert sphere.cross_section(0.018).radius == pytest.approx(0.036 * math.sqrt(3.0) / 2.0, abs=1e-15)
+    assert sphere.cross_section(0.0) == Circle(0.0)  # exact: r**2 - (-r)**2 is 0
+    section = sphere.cross_section(0.036)
+    assert isinstance(section, Circle)
+    assert section.radius == pytest.approx(0.036, abs=ROUNDING_M)  # m: sqrt of libm's r**2
+    assert sphere.cross_section(0.018).radius == pytest.approx(
+        0.036 * math.sqrt(3.0) / 2.0, abs=ROUNDING_M)
     assert sphere.cross_section(0.072).radius == pytest.approx(0.0, abs=1e-9)
-    assert objects.get("cylinder_d40_h200").cross_section(0.13) == Circle(0.02)
+    assert objects.get("cylinder_d40_h200").cross_section(0.13) == Circle(0.02)  # exact: a copy
     frustum = objects.get("frustum_d60_d30_h100")
     for z, radius in ((0.0, 0.03), (0.05, 0.0225), (0.08, 0.018), (0.1, 0.015)):
-        assert frustum.cross_section(z).radius == pytest.approx(radius, abs=1e-15)
+        assert frustum.cross_section(z).radius == pytest.approx(radius, abs=ROUNDING_M)
+    # exact up to 1e-15: a + (0 - a) * h / h is 0 (-a * h / h rounds back to -a)
     assert objects.get("cone_d60_h100").cross_section(0.1).radius == pytest.approx(0.0, abs=1e-15)
     cup = objects.get("frustum_d40_d70_h90")
-    assert cup.cross_section(0.045).radius == pytest.approx(0.0275, abs=1e-15)
+    assert cup.cross_section(0.045).radius == pytest.approx(0.0275, abs=ROUNDING_M)
 
 
 @pytest.mark.parametrize("name", ROTATING_KINDS)
@@ -366,7 +385,8 @@ def test_circle_sections_lie_on_the_surface(name):
         radius = obj.cross_section(z).radius
         angles = np.linspace(0.0, 2.0 * math.pi, 7)
         ring = np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.full(7, z)])
-        np.testing.assert_allclose(obj.signed_distance(ring), 0.0, atol=1e-15)
+        # m: on the surface up to rounding (NumPy's cos/sin are CPU-dispatched)
+        np.testing.assert_allclose(obj.signed_distance(ring), 0.0, rtol=0.0, atol=ROUNDING_M)
 
 
 def test_polygon_sections_have_ccw_vertices_on_their_outward_unit_faces():
@@ -408,6 +428,8 @@ def test_cross_section_rejects_heights_outside_the_object():
 
 
 def test_get_parses_new_names_in_mm_with_shape_defaults():
+    # exact: each size is its mm text / 1000 (or / 2000), one correctly rounded division whose
+    # result is the double nearest the decimal literal
     sphere = objects.get("sphere_d55")
     assert isinstance(sphere, Sphere) and sphere.radius == 0.0275 and sphere.name == "sphere_d55"
     assert sphere.density == objects.PLASTIC_DENSITY and sphere.friction_table == 0.5
@@ -489,7 +511,7 @@ def test_constructors_store_floats_and_derive_canonical_names():
 
 def test_make_builds_objects_from_sizes_in_metres():
     cylinder = objects.make("cylinder", radius=0.02, height=0.2)
-    assert cylinder == objects.get("cylinder_d40_h200")
+    assert cylinder == objects.get("cylinder_d40_h200")  # exact: 40 / 2000 rounds to 0.02
     cone = objects.make("frustum", bottom_radius=0.0275, top_radius=0.0, height=0.0805)
     assert cone.name == "cone_d55_h80.5"
     assert objects.make("prism", name="wedge", side=0.05, height=0.12).name == "wedge"
@@ -511,6 +533,8 @@ def test_canonical_names_round_trip_through_make_and_describe(obj):
     if obj.name != "block_31x62x100":
         assert remade == obj
     summary = json.loads(json.dumps(obj.describe()))
+    # exact below: the sizes are copied into remade, and describe() holds the same mass property
+    # and fields in one process; JSON writes floats with repr, which reads back the same double
     assert summary["name"] == obj.name and summary["shape"] == obj.shape
     expected_mm = {dim: pytest.approx(1000.0 * v, abs=1e-9) for dim, v in dims.items()}
     assert summary["dimensions_mm"] == expected_mm
@@ -520,6 +544,7 @@ def test_canonical_names_round_trip_through_make_and_describe(obj):
 
 
 def test_describe_gives_millimetres():
+    # exact: describe() rounds the mm to 9 decimals, which gives the whole numbers here
     assert objects.get("sphere_d72").describe()["dimensions_mm"] == {"radius": 36.0}
     block_mm = objects.get("block_31x62x100").describe()["dimensions_mm"]
     assert block_mm == {"size_x": 31.0, "size_y": 62.0, "height": 100.0}
@@ -546,7 +571,7 @@ def test_convex_meshes_are_watertight_outward_and_on_the_true_surface(obj):
         assert len(vertices) == 6
     else:
         n = objects.FRUSTUM_MESH_SEGMENTS
-        assert np.sum(vertices[:, 2] == 0.0) == n + 1
+        assert np.sum(vertices[:, 2] == 0.0) == n + 1  # exact: the code writes z = 0.0 there
         inscribed = n * math.sin(2.0 * math.pi / n) / (2.0 * math.pi)  # area ratio of the n-gon
         assert volume == pytest.approx(inscribed * obj.volume, rel=1e-9)
 
@@ -557,6 +582,28 @@ def test_only_frustums_and_prisms_have_meshes():
     assert objects.get("sphere_d72").mesh_obj() is None
 
 
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?")
+
+
+def _assert_same_model_text(generated, shipped, name):
+    """The same text but for the last bits of its numbers.
+
+    The shipped files were written on another machine: their masses and inertias (libm ``pow``)
+    and mesh vertices (libm ``cos``/``sin``, then rounded to 1e-12 m) can round differently on
+    this CPU. So everything but the numbers must be identical, the SDF numbers equal to 1e-12
+    relative and the OBJ vertices to 2e-12 m (a 1e-12 m rounding step either way), far below any
+    change of a size, a material or the mesh.
+    """
+    assert _NUMBER.split(generated) == _NUMBER.split(shipped), name
+    a = [float(x) for x in _NUMBER.findall(generated)]
+    b = [float(x) for x in _NUMBER.findall(shipped)]
+    assert len(a) == len(b), name
+    if name.endswith(".obj"):
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=2e-12, err_msg=name)
+    else:
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0, err_msg=name)
+
+
 def test_shipped_model_files_are_exactly_the_generated_ones(tmp_path):
     written = objects.write_model_files(tmp_path)
     shipped_dir = paths.models_dir() / "objects"
@@ -564,7 +611,8 @@ def test_shipped_model_files_are_exactly_the_generated_ones(tmp_path):
     assert shipped == sorted(p.name for p in written) == sorted(p.name for p in tmp_path.iterdir())
     assert len(written) == 42
     for path in written:
-        assert (shipped_dir / path.name).read_bytes() == path.read_bytes(), path.name
+        shipped_text = (shipped_dir / path.name).read_text(encoding="utf-8")
+        _assert_same_model_text(path.read_text(encoding="utf-8"), shipped_text, path.name)
 
 
 def test_non_catalog_objects_can_be_written_and_parsed_with_their_mesh(tmp_path):
@@ -666,6 +714,8 @@ def test_every_shipped_object_has_rigid_hydroelastic_collision_with_the_geometry
         assert props.HasProperty("hydroelastic", "compliance_type")
         friction = props.GetProperty("material", "coulomb_friction")
         mu = contact.object_geometry_friction(obj)
+        # exact: the SDF holds repr(mu) (plain scalar arithmetic of the frictions), which Drake
+        # parses back to the same double; the dissipation is a constant
         assert friction.static_friction() == friction.dynamic_friction() == mu
         dissipation = props.GetProperty("material", "hunt_crossley_dissipation")
         assert dissipation == contact.OBJECT_HUNT_CROSSLEY_DISSIPATION
@@ -689,6 +739,7 @@ def test_partner_friction_inverts_drakes_combination():
     for target, known in ((0.5, 1.0), (0.3, 1.0), (1.0, 1.0), (0.2, 0.15), (1.9, 1.0), (0.0, 0.7)):
         partner = contact.partner_friction(target, known)
         assert contact.combined_friction(partner, known) == pytest.approx(target, rel=1e-14)
+    # exact: 2 * 1 * 1 / 2, and the explicit 0.0 for two frictionless surfaces
     assert contact.combined_friction(1.0, 1.0) == 1.0
     assert contact.combined_friction(0.5, 1.5) == pytest.approx(0.75)
     assert contact.combined_friction(0.0, 0.0) == 0.0
@@ -709,7 +760,7 @@ def test_object_and_table_geometry_frictions_reproduce_the_pair_coefficients():
         table_pair = contact.combined_friction(mu_object, mu_table)
         assert table_pair == pytest.approx(obj.friction_table, rel=1e-14)
     block = objects.get("block_31x62x100")
-    assert contact.object_geometry_friction(block) == 1.0
+    assert contact.object_geometry_friction(block) == 1.0  # exact: 1 * 1 / (2 - 1)
     assert contact.table_geometry_friction(block) == pytest.approx(0.3 / 1.7, rel=1e-14)
 
 

@@ -10,6 +10,7 @@ from adagrasp_drake.planning import plan_grasp, planned_grasp
 NAMES = [o.name for o in objects.catalog()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_every_catalog_object_has_a_force_closure_plan_with_consistent_geometry(name):
     obj = objects.get(name)
@@ -61,6 +62,7 @@ def test_cuboid_grasp_opposes_the_thumb_to_the_fingers_on_side_faces():
 def test_planning_is_deterministic():
     first = plan_grasp(objects.get("sphere_d60"))
     second = plan_grasp(objects.get("sphere_d60"))
+    # exact: the same function on the same input in one process
     assert first.X_OP.IsExactlyEqualTo(second.X_OP) and first.dq == second.dq
     for a, b in zip(first.fingers, second.fingers):
         assert np.array_equal(a.E, b.E) and a.force == b.force
@@ -88,6 +90,7 @@ def test_a_finger_in_a_symmetry_plane_of_the_sphere_touches_in_that_plane():
     assert plan.q_contact[0] == pytest.approx(0.0, abs=1e-12)  # no abduction needed
 
 
+@pytest.mark.slow
 def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
     """The side grasp of the long cylinder is out of the arm's reach at the default table;
     planning with the arm's reachability picks the best grasp the arm can make."""
@@ -102,4 +105,5 @@ def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
     free = planned_grasp("cylinder_d40_h200")
     assert not reachable(free.X_OP)
     plan = plan_grasp(objects.get("cylinder_d40_h200"), palm_reachable=reachable)
+    # exact: both plans come from the same candidate list, sorted by dq, in one process
     assert reachable(plan.X_OP) and plan.dq < 0.0 and plan.dq >= free.dq

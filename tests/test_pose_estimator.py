@@ -125,6 +125,7 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     again.GetInputPort("request").FixValue(context2, [4.0, 0.0, 0.0, 0.0, 0.0])
     Simulator(again, context2).AdvanceTo(0.05)
     second = again.GetOutputPort("estimate").Eval(context2)
+    # exact: the same seed and the same inputs through the same code in one process
     assert (second.dx, second.dy) == (first.dx, first.dy)
 
 

@@ -97,7 +97,9 @@ def test_primitive_wrenches_follow_the_formula_contact_major():
     for i, (p, n) in enumerate(zip(points, normals)):
         for j, f in enumerate(edges_by_the_formula(n, mu, 5)):
             expected = np.concatenate((f, scale * np.cross(p - center, f)))
-            np.testing.assert_allclose(w[i * 5 + j], expected, atol=1e-14)
+            # The same edges up to rounding (the code combines generators by a BLAS product, in
+            # another order; components up to 1.4, so 1e-14 was only ~45 ulps).
+            np.testing.assert_allclose(w[i * 5 + j], expected, rtol=0, atol=1e-12)
 
 
 def test_cone_edges_have_unit_normal_component_and_tangential_length_mu():
@@ -106,9 +108,10 @@ def test_cone_edges_have_unit_normal_component_and_tangential_length_mu():
     w = primitive_wrenches(np.zeros((20, 3)), normals, 0.4, center=np.zeros(3), torque_scale=1.0, n_edges=7)
     forces = w[:, :3].reshape(20, 7, 3)
     along = np.einsum("ijk,ik->ij", forces, normals)
-    np.testing.assert_allclose(along, 1.0, atol=1e-14)
+    # Unit normal part and tangential length mu, up to rounding (sums in SIMD/BLAS order).
+    np.testing.assert_allclose(along, 1.0, rtol=0, atol=1e-12)
     tangential = forces - along[..., None] * normals[:, None, :]
-    np.testing.assert_allclose(np.linalg.norm(tangential, axis=2), 0.4, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(tangential, axis=2), 0.4, rtol=0, atol=1e-12)
 
 
 # --- distances derived by hand -------------------------------------------------------------------
@@ -156,6 +159,8 @@ def test_two_antipodal_contacts_are_exactly_on_the_boundary():
     # most 2 + 2 + 1 = 5 dimensions: W is flat in R^6 and never force closure. Antipodal, the two cone
     # centres [±n ; 0] average to the origin, so the origin is in W: dQ = 0 exactly.
     points, normals = sphere_grasp([[1.0, 2.0, -0.5], [-1.0, -2.0, 0.5]])
+    # exact: the origin is within 1e-16 of W (snap tolerance 1e-12 x scale) and W is flat
+    # (6th singular value 1e-16 against the 1e-9 rank tolerance), so the code returns 0.0.
     for q in quality.Q_SHAPES:
         assert q_distance(points, normals, 0.7, center=np.zeros(3), torque_scale=1 / RADIUS, q=q) == 0.0
     assert not is_force_closure(points, normals, 0.7, center=np.zeros(3), torque_scale=1 / RADIUS)
@@ -170,7 +175,7 @@ def test_two_contacts_are_never_force_closure():
         points, normals = sphere_grasp(rng.normal(size=(2, 3)))
         d = q_distance(points, normals, rng.uniform(0.2, 1.0), center=np.zeros(3), torque_scale=1 / RADIUS)
         assert d >= 0.0
-        outcomes.add(d == 0.0)
+        outcomes.add(d == 0.0)  # exact: a flat W holding the origin gets 0.0 by an explicit branch
     assert outcomes == {True, False}
 
 
@@ -239,6 +244,7 @@ def test_cross_polytope_two_away_is_at_distance_one(q):
 def test_origin_on_a_facet_of_a_full_hull_gives_exactly_zero(q):
     # |δ|_1 = 1: the origin lies on the facet with s = (-1, -1, 0...) of δ + conv{±e_i}.
     w = np.vstack((np.eye(6), -np.eye(6))) + np.array([0.5, 0.5, 0.0, 0.0, 0.0, 0.0])
+    # exact: the raw depth is ~1e-16, far inside the 1e-12 x scale band the code snaps to 0.0
     assert wrench_q_distance(w, q) == 0.0
 
 
@@ -253,6 +259,7 @@ def test_origin_on_the_boundary_of_a_full_rank_grasp_hull_gives_exactly_zero():
     normals = np.array([[0, 0, -1], [0, 0, 1], [1, 0, 0], [s, s, 0], [s, -s, 0], [s, 0, s], [s, 0, -s]])
     w = primitive_wrenches(points, normals, 0.0, center=np.zeros(3), torque_scale=20.0, n_edges=3)
     assert np.linalg.matrix_rank(w[::3] - w[0]) == 6
+    # exact: the raw depth is ~1e-17, far inside the 1e-12 x scale band the code snaps to 0.0
     for q in quality.Q_SHAPES:
         assert q_distance(points, normals, 0.0, center=np.zeros(3), torque_scale=20.0, q=q) == 0.0
     assert not is_force_closure(points, normals, 0.0, center=np.zeros(3), torque_scale=20.0)
@@ -262,6 +269,7 @@ def test_frictionless_contacts_at_the_poles_are_degenerate_zero():
     # Six pure forces ±e_x, ±e_y, ±e_z (the normals pass through the centre): the origin is in W but
     # the affine rank is 3, so dQ = 0 exactly.
     points, normals = sphere_grasp(np.vstack((np.eye(3), -np.eye(3))))
+    # exact: the code returns 0.0 for an affine rank below 6 (here 3, singular values 0 vs 4)
     assert q_distance(points, normals, 0.0, center=np.zeros(3), torque_scale=1 / RADIUS) == 0.0
 
 
@@ -307,6 +315,7 @@ def test_fast_method_equals_facet_enumeration_on_2000_random_grasps():
         reference = q_distance_reference(points, normals, mu, **arguments)
         assert fast == pytest.approx(reference, abs=1e-9), (index, q)
         closure += reference < 0
+        # exact: boundary cases get 0.0 by the rank branch or the snap (raw values ~1e-17)
         boundary += reference == 0
         outside += reference > 0
     assert closure > 1000 and outside > 300 and boundary >= 10

@@ -21,6 +21,11 @@ SHAPE_KINDS = (
 )
 EDGE_MARGIN = 1e-3
 """Targets on the surface are kept only if they are at least this far (m) from any edge or apex."""
+ROUNDING_M = 1e-12
+"""Tolerance (m, or for unit normals dimensionless) on a hit computed in floating point against a
+hand-computed one: far above rounding (~1e-17 m on these ~0.1 m shapes, times a few operations of
+normalisation, BLAS dot products and square roots that round differently on other CPUs), far below
+any geometric error; it is also the ray code's own 1e-12 m surface tolerance."""
 
 
 def _random_poses(seed, n):
@@ -115,7 +120,9 @@ def test_random_rays_miss_only_if_no_point_along_them_is_in_the_solid(name):
         else:
             assert not hit.from_inside
             assert abs(obj.signed_distance(hit.point)) <= 1e-12
-            np.testing.assert_allclose(hit.point, origin + hit.t * direction, rtol=0.0, atol=1e-15)
+            # the code normalises the direction again, which may round to another unit vector
+            np.testing.assert_allclose(hit.point, origin + hit.t * direction, rtol=0.0,
+                                       atol=ROUNDING_M)
             before = origin + np.outer(np.linspace(0.0, hit.t, 400, endpoint=False), direction)
             assert np.all(obj.signed_distance(before) > 0.0)
             hits += 1
@@ -128,9 +135,12 @@ def test_object_frame_and_world_frame_at_identity_give_the_same_hit(name):
     origin, direction = obj.p_OCm + [0.21, -0.13, 0.07], [-0.21, 0.13, -0.07]
     local = obj.ray_intersection(origin, direction)
     world = ray_intersection_world(obj, RigidTransform(), origin, direction)
-    assert local.face == world.face and local.t == world.t
-    np.testing.assert_array_equal(local.point, world.point)
-    np.testing.assert_array_equal(local.normal, world.normal)
+    # Not bit-identical: the world path normalises the direction twice (np.linalg.norm goes
+    # through BLAS ddot, whose kernel and rounding depend on the CPU).
+    assert local.face == world.face
+    assert world.t == pytest.approx(local.t, abs=ROUNDING_M)  # m: the same hit, up to rounding
+    np.testing.assert_allclose(world.point, local.point, rtol=0.0, atol=ROUNDING_M)
+    np.testing.assert_allclose(world.normal, local.normal, rtol=0.0, atol=ROUNDING_M)
 
 
 # --- hand-computed hits ----------------------------------------------------------------------------
@@ -141,21 +151,24 @@ def test_ray_along_minus_x_hits_a_cylinder_side_at_its_radius(z):
     cylinder = objects.get("cylinder_d40_h200")
     hit = cylinder.ray_intersection([0.5, 0.0, z], [-1.0, 0.0, 0.0])
     assert hit.face == "side" and not hit.from_inside
-    assert hit.t == pytest.approx(0.48, abs=1e-15)
-    np.testing.assert_allclose(hit.point, [0.02, 0.0, z], rtol=0.0, atol=1e-15)
+    assert hit.t == pytest.approx(0.48, abs=ROUNDING_M)  # m: a root of the quadratic (sqrt)
+    np.testing.assert_allclose(hit.point, [0.02, 0.0, z], rtol=0.0, atol=ROUNDING_M)
+    # exact up to 1e-15: on the x axis hypot(x, 0) = |x|, so the normal is h/h = 1 and 0/h = 0
     np.testing.assert_allclose(hit.normal, [1.0, 0.0, 0.0], rtol=0.0, atol=1e-15)
 
 
 def test_off_axis_ray_hits_a_cylinder_side_where_the_chord_says():
     cylinder = objects.get("cylinder_d40_h200")
     hit = cylinder.ray_intersection([0.5, 0.012, 0.1], [-2.0, 0.0, 0.0])
-    np.testing.assert_allclose(hit.point, [0.016, 0.012, 0.1], rtol=0.0, atol=1e-14)
-    np.testing.assert_allclose(hit.normal, [0.8, 0.6, 0.0], rtol=0.0, atol=1e-13)
-    assert hit.t == pytest.approx(0.484, abs=1e-15)
+    np.testing.assert_allclose(hit.point, [0.016, 0.012, 0.1], rtol=0.0, atol=ROUNDING_M)
+    np.testing.assert_allclose(hit.normal, [0.8, 0.6, 0.0], rtol=0.0, atol=ROUNDING_M)
+    assert hit.t == pytest.approx(0.484, abs=ROUNDING_M)
 
 
 def test_vertical_rays_hit_the_cylinder_caps():
     cylinder = objects.get("cylinder_d40_h200")
+    # exact up to 1e-15: an axis-aligned unit direction, so t is one subtraction (0.2 - 0.5,
+    # 0 - 0.5) over a rate of exactly -1; the cap normals are constants the code assigns.
     top = cylinder.ray_intersection([0.01, -0.01, 0.5], [0.0, 0.0, -1.0])
     assert top.face == "top" and top.t == pytest.approx(0.3, abs=1e-15)
     np.testing.assert_array_equal(top.normal, [0.0, 0.0, 1.0])
@@ -169,10 +182,11 @@ def test_diagonal_ray_hits_a_cone_side_at_the_computed_point():
     cone = objects.get("cone_d60_h100")
     hit = cone.ray_intersection([0.1, 0.0, 0.1], [-1.0, 0.0, -1.0])
     s = 0.1 / 1.3
-    np.testing.assert_allclose(hit.point, [0.1 - s, 0.0, 0.1 - s], rtol=0.0, atol=1e-15)
-    assert hit.t == pytest.approx(s * math.sqrt(2.0), abs=1e-15)
+    np.testing.assert_allclose(hit.point, [0.1 - s, 0.0, 0.1 - s], rtol=0.0, atol=ROUNDING_M)
+    assert hit.t == pytest.approx(s * math.sqrt(2.0), abs=ROUNDING_M)
     slant = math.hypot(0.1, 0.03)
-    np.testing.assert_allclose(hit.normal, [0.1 / slant, 0.0, 0.03 / slant], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(hit.normal, [0.1 / slant, 0.0, 0.03 / slant], rtol=0.0,
+                               atol=ROUNDING_M)
     assert hit.face == "side"
 
 
@@ -181,19 +195,19 @@ def test_horizontal_off_axis_ray_hits_a_cone_side_on_its_circle():
     radius = 0.03 * (1.0 - 0.04 / 0.1)
     hit = cone.ray_intersection([0.2, 0.01, 0.04], [-1.0, 0.0, 0.0])
     x = math.sqrt(radius**2 - 0.01**2)
-    np.testing.assert_allclose(hit.point, [x, 0.01, 0.04], rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(hit.point, [x, 0.01, 0.04], rtol=0.0, atol=ROUNDING_M)
     slant = math.hypot(0.1, 0.03)
     expected = [0.1 * x / radius / slant, 0.1 * 0.01 / radius / slant, 0.03 / slant]
-    np.testing.assert_allclose(hit.normal, expected, rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(hit.normal, expected, rtol=0.0, atol=ROUNDING_M)
 
 
 def test_ray_down_the_axis_hits_a_cones_apex_labelled_side():
     cone = objects.get("cone_d60_h100")
     hit = cone.ray_intersection([0.0, 0.0, 0.3], [0.0, 0.0, -1.0])
     assert hit.face == "side" and not hit.from_inside
-    assert hit.t == pytest.approx(0.2, abs=1e-15)
-    np.testing.assert_allclose(hit.point, [0.0, 0.0, 0.1], rtol=0.0, atol=1e-15)
-    assert np.linalg.norm(hit.normal) == pytest.approx(1.0, abs=1e-15)
+    assert hit.t == pytest.approx(0.2, abs=ROUNDING_M)
+    np.testing.assert_allclose(hit.point, [0.0, 0.0, 0.1], rtol=0.0, atol=ROUNDING_M)
+    assert np.linalg.norm(hit.normal) == pytest.approx(1.0, abs=ROUNDING_M)  # hypot, BLAS norm
 
 
 @pytest.mark.parametrize("azimuth", [0.0, 1.234, 4.0])
@@ -203,11 +217,11 @@ def test_a_ray_along_a_cones_slant_line_touches_it_first_at_the_rim_or_the_apex(
     up_the_slant = np.array([0.0, 0.0, 0.1]) - rim
     rising = cone.ray_intersection(rim - 2.0 * up_the_slant, up_the_slant)
     assert rising.face == "bottom"
-    np.testing.assert_allclose(rising.point, rim, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(rising.point, rim, rtol=0.0, atol=ROUNDING_M)
     falling = cone.ray_intersection(rim + 3.0 * up_the_slant, -up_the_slant)
     assert falling.face == "side"
-    np.testing.assert_allclose(falling.point, [0.0, 0.0, 0.1], rtol=0.0, atol=1e-15)
-    assert falling.t == pytest.approx(2.0 * np.linalg.norm(up_the_slant), abs=1e-15)
+    np.testing.assert_allclose(falling.point, [0.0, 0.0, 0.1], rtol=0.0, atol=ROUNDING_M)
+    assert falling.t == pytest.approx(2.0 * np.linalg.norm(up_the_slant), abs=ROUNDING_M)
     outward = np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
     beside = rim + 1e-9 * outward - 2.0 * up_the_slant
     assert cone.ray_intersection(beside, up_the_slant) is None
@@ -219,10 +233,10 @@ def test_a_ray_along_an_inverted_frustums_slant_line_touches_it_first_at_the_bot
     up_the_slant = np.array([0.015, 0.0, 0.09])
     rising = cup.ray_intersection(rim - up_the_slant, up_the_slant)
     assert rising.face == "bottom"
-    np.testing.assert_allclose(rising.point, rim, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(rising.point, rim, rtol=0.0, atol=ROUNDING_M)
     falling = cup.ray_intersection(rim + 2.0 * up_the_slant, -up_the_slant)
     assert falling.face == "top"
-    np.testing.assert_allclose(falling.point, rim + up_the_slant, rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(falling.point, rim + up_the_slant, rtol=0.0, atol=ROUNDING_M)
 
 
 def test_vertical_rays_hit_an_inverted_frustums_side_from_below_and_its_top_from_above():
@@ -230,10 +244,12 @@ def test_vertical_rays_hit_an_inverted_frustums_side_from_below_and_its_top_from
     cup = objects.get("frustum_d40_d70_h90")
     side = cup.ray_intersection([0.03, 0.0, -0.1], [0.0, 0.0, 1.0])
     assert side.face == "side"
-    np.testing.assert_allclose(side.point, [0.03, 0.0, 0.06], rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(side.point, [0.03, 0.0, 0.06], rtol=0.0, atol=ROUNDING_M)
     slant = math.hypot(0.09, 0.015)
-    np.testing.assert_allclose(side.normal, [0.09 / slant, 0.0, -0.015 / slant], atol=1e-14)
+    np.testing.assert_allclose(side.normal, [0.09 / slant, 0.0, -0.015 / slant], rtol=0.0,
+                               atol=ROUNDING_M)
     top = cup.ray_intersection([0.03, 0.0, 0.5], [0.0, 0.0, -1.0])
+    # exact up to 1e-15: t = 0.5 - 0.09 over a rate of exactly -1; the code assigns the normal
     assert top.face == "top" and top.t == pytest.approx(0.41, abs=1e-15)
     np.testing.assert_array_equal(top.normal, [0.0, 0.0, 1.0])
 
@@ -243,9 +259,10 @@ def test_vertical_ray_down_hits_a_narrowing_frustums_side_where_its_radius_match
     frustum = objects.get("frustum_d60_d30_h100")
     hit = frustum.ray_intersection([0.0, 0.02, 0.3], [0.0, 0.0, -1.0])
     assert hit.face == "side"
-    np.testing.assert_allclose(hit.point, [0.0, 0.02, 0.1 / 1.5], rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(hit.point, [0.0, 0.02, 0.1 / 1.5], rtol=0.0, atol=ROUNDING_M)
     slant = math.hypot(0.1, 0.015)
-    np.testing.assert_allclose(hit.normal, [0.0, 0.1 / slant, 0.015 / slant], atol=1e-14)
+    np.testing.assert_allclose(hit.normal, [0.0, 0.1 / slant, 0.015 / slant], rtol=0.0,
+                               atol=ROUNDING_M)
 
 
 def test_slanted_ray_hits_a_cuboid_top_face_at_the_computed_point():
@@ -253,9 +270,10 @@ def test_slanted_ray_hits_a_cuboid_top_face_at_the_computed_point():
     direction = np.array([0.02, 0.03, -1.0])
     hit = cuboid.ray_intersection([0.01, -0.02, 0.5], direction)
     assert hit.face == "top" and not hit.from_inside
-    np.testing.assert_allclose(hit.point, [0.016, -0.011, 0.2], rtol=0.0, atol=1e-15)
-    assert hit.t == pytest.approx(0.3 * np.linalg.norm(direction), abs=1e-15)
-    np.testing.assert_array_equal(hit.normal, [0.0, 0.0, 1.0])
+    np.testing.assert_allclose(hit.point, [0.016, -0.011, 0.2], rtol=0.0, atol=ROUNDING_M)
+    # t: the code normalises the direction its own way (scaled, then BLAS norm)
+    assert hit.t == pytest.approx(0.3 * np.linalg.norm(direction), abs=ROUNDING_M)
+    np.testing.assert_array_equal(hit.normal, [0.0, 0.0, 1.0])  # exact: the code assigns it
 
 
 def test_cuboid_side_labels_follow_the_cross_section_normals():
@@ -265,6 +283,8 @@ def test_cuboid_side_labels_follow_the_cross_section_normals():
         origin = np.append(0.5 * normal, 0.1)
         hit = cuboid.ray_intersection(origin, np.append(-normal, 0.0))
         assert hit.face == f"side_{k}"
+        # exact: the hit's normal is the section's (1, 0)-style normal copied, and with an
+        # axis-aligned unit direction t = -(offset - 0.5) / 1, the same rounding as 0.5 - offset
         np.testing.assert_array_equal(hit.normal, np.append(normal, 0.0))
         assert hit.t == pytest.approx(0.5 - section.offsets[k], abs=1e-15)
 
@@ -278,8 +298,9 @@ def test_ray_against_a_prism_face_hits_it_with_its_face_index(k):
     foot = inradius * normal + along
     hit = prism.ray_intersection(np.append(foot + 0.1 * normal, 0.05), np.append(-normal, 0.0))
     assert hit.face == f"side_{k}"
-    assert hit.t == pytest.approx(0.1, abs=1e-15)
-    np.testing.assert_allclose(hit.point, np.append(foot, 0.05), rtol=0.0, atol=1e-15)
+    assert hit.t == pytest.approx(0.1, abs=ROUNDING_M)  # m: sqrt(3), BLAS norm and dot
+    np.testing.assert_allclose(hit.point, np.append(foot, 0.05), rtol=0.0, atol=ROUNDING_M)
+    # exact up to 1e-15: the hit's normal is the section's normal copied
     np.testing.assert_allclose(hit.normal, np.append(normal, 0.0), rtol=0.0, atol=1e-15)
 
 
@@ -288,16 +309,17 @@ def test_ray_along_plus_x_hits_the_prisms_back_face_side_1():
     hit = prism.ray_intersection([-0.2, 0.003, 0.05], [1.0, 0.0, 0.0])
     back = -0.05 / (2.0 * math.sqrt(3.0))
     assert hit.face == "side_1"
-    np.testing.assert_allclose(hit.point, [back, 0.003, 0.05], rtol=0.0, atol=1e-15)
-    np.testing.assert_array_equal(hit.normal, [-1.0, 0.0, 0.0])
+    # the code's offset is 0.5 * (0.05 / sqrt(3)), not 0.05 / (2 sqrt(3)): rounds differently
+    np.testing.assert_allclose(hit.point, [back, 0.003, 0.05], rtol=0.0, atol=ROUNDING_M)
+    np.testing.assert_array_equal(hit.normal, [-1.0, 0.0, 0.0])  # exact: the section's (-1, 0)
 
 
 def test_an_exact_edge_hit_is_labelled_by_the_side_face():
     cuboid = objects.get("cuboid_40x60x200")
     hit = cuboid.ray_intersection([0.12, 0.0, 0.3], [-1.0, 0.0, -1.0])
     assert hit.face == "side_0"
-    np.testing.assert_array_equal(hit.normal, [1.0, 0.0, 0.0])
-    np.testing.assert_allclose(hit.point, [0.02, 0.0, 0.2], rtol=0.0, atol=1e-15)
+    np.testing.assert_array_equal(hit.normal, [1.0, 0.0, 0.0])  # exact: the section's (1, 0)
+    np.testing.assert_allclose(hit.point, [0.02, 0.0, 0.2], rtol=0.0, atol=ROUNDING_M)
 
 
 def test_ray_at_a_pose_hits_the_world_top_of_a_lying_cylinder():
@@ -306,9 +328,10 @@ def test_ray_at_a_pose_hits_the_world_top_of_a_lying_cylinder():
     X_WO = RigidTransform(RotationMatrix.MakeXRotation(0.5 * math.pi), [0.3, -0.1, 0.05])
     hit = ray_intersection_world(cylinder, X_WO, [0.3, -0.2, 1.0], [0.0, 0.0, -3.0])
     assert hit.face == "side"
-    assert hit.t == pytest.approx(0.93, abs=1e-14)
-    np.testing.assert_allclose(hit.point, [0.3, -0.2, 0.07], rtol=0.0, atol=1e-14)
-    np.testing.assert_allclose(hit.normal, [0.0, 0.0, 1.0], rtol=0.0, atol=1e-15)
+    # through Drake's transforms with cos(pi/2) ~ 6e-17: rounding, not exact
+    assert hit.t == pytest.approx(0.93, abs=ROUNDING_M)
+    np.testing.assert_allclose(hit.point, [0.3, -0.2, 0.07], rtol=0.0, atol=ROUNDING_M)
+    np.testing.assert_allclose(hit.normal, [0.0, 0.0, 1.0], rtol=0.0, atol=ROUNDING_M)
 
 
 def test_direction_length_does_not_change_the_hit():
@@ -317,8 +340,9 @@ def test_direction_length_does_not_change_the_hit():
     reference = frustum.ray_intersection(origin, direction)
     for scale in (1e-200, 1e-3, 1e200):
         hit = frustum.ray_intersection(origin, scale * direction)
-        assert hit.t == pytest.approx(reference.t, abs=1e-15) and hit.face == reference.face
-        np.testing.assert_allclose(hit.point, reference.point, rtol=0.0, atol=1e-15)
+        # scale * direction, normalised, need not round to the same unit vector: up to rounding
+        assert hit.t == pytest.approx(reference.t, abs=ROUNDING_M) and hit.face == reference.face
+        np.testing.assert_allclose(hit.point, reference.point, rtol=0.0, atol=ROUNDING_M)
 
 
 def test_hit_arrays_are_read_only():
@@ -370,6 +394,7 @@ def test_a_ray_exactly_tangent_to_a_sphere_touches_it_at_the_tangent_point():
 def test_a_ray_lying_in_a_cuboids_top_plane_touches_it_at_the_edge():
     cuboid = objects.get("cuboid_40x60x200")
     hit = cuboid.ray_intersection([0.5, 0.01, 0.2], [-1.0, 0.0, 0.0])
+    # exact up to 1e-15: t = -(0.02 - 0.5) / 1, one correctly rounded subtraction
     assert hit.face == "side_0" and hit.t == pytest.approx(0.48, abs=1e-15)
 
 
@@ -412,7 +437,8 @@ def test_ray_from_a_cylinders_centre_exits_through_its_side_with_the_outward_nor
     cylinder = objects.get("cylinder_d40_h200")
     hit = cylinder.ray_intersection([0.0, 0.0, 0.1], [0.0, -1.0, 0.0])
     assert hit.from_inside and hit.face == "side"
-    assert hit.t == pytest.approx(0.02, abs=1e-15)
+    assert hit.t == pytest.approx(0.02, abs=ROUNDING_M)  # m: a root of the quadratic (sqrt)
+    # exact up to 1e-15: on the y axis hypot(0, y) = |y|, so the normal is -h/h = -1 and 0
     np.testing.assert_allclose(hit.normal, [0.0, -1.0, 0.0], rtol=0.0, atol=1e-15)
 
 
@@ -420,6 +446,7 @@ def test_ray_from_a_cuboids_centre_up_exits_through_its_top():
     cuboid = objects.get("cuboid_40x60x200")
     hit = cuboid.ray_intersection([0.0, 0.0, 0.1], [0.0, 0.0, 1.0])
     assert hit.from_inside and hit.face == "top"
+    # exact: t = (0.2 - 0.1) / 1 and 0.2 - 0.1 == 0.1 in binary; the code assigns the normal
     assert hit.t == pytest.approx(0.1, abs=1e-15)
     np.testing.assert_array_equal(hit.normal, [0.0, 0.0, 1.0])
 
@@ -429,6 +456,7 @@ def test_a_ray_starting_on_the_surface_hits_at_t_zero_either_way():
     outward = cuboid.ray_intersection([0.02, 0.0, 0.1], [1.0, 0.0, 0.0])
     inward = cuboid.ray_intersection([0.02, 0.0, 0.1], [-1.0, 0.0, 0.0])
     for hit in (outward, inward):
+        # exact: the code snaps t to 0.0 on the surface, so the point is the origin itself
         assert hit.t == 0.0 and hit.face == "side_0"
         np.testing.assert_array_equal(hit.point, [0.02, 0.0, 0.1])
     assert outward.from_inside and not inward.from_inside
@@ -439,6 +467,7 @@ def test_a_ray_starting_on_a_cylinders_side_hits_at_t_zero_either_way():
     outward = cylinder.ray_intersection([0.0, 0.02, 0.1], [0.0, 1.0, 0.3])
     inward = cylinder.ray_intersection([0.0, 0.02, 0.1], [0.0, -1.0, 0.3])
     for hit in (outward, inward):
+        # exact: t snapped to 0.0, the point is the origin, and hypot(0, y) = |y| gives (0, 1, 0)
         assert hit.t == 0.0 and hit.face == "side"
         np.testing.assert_allclose(hit.normal, [0.0, 1.0, 0.0], rtol=0.0, atol=1e-15)
     assert outward.from_inside and not inward.from_inside

@@ -23,6 +23,7 @@ def test_feedforward_gives_each_master_its_coupled_followers_load(scene):
            for i in plant.GetJointActuatorIndices()}
     middle = plant.GetJointByName("ring_middle").velocity_start()
     distal = plant.GetJointByName("ring_distal").velocity_start()
+    # exact: P holds the 0s and 1s gravity_feedforward_matrix assigns
     assert P[row["ring_middle"], middle] == 1.0 and P[row["ring_middle"], distal] == 1.0
     assert P[row["ring_proximal"]].sum() == 1.0
     assert P[row["arm_joint_4"], plant.GetJointByName("arm_joint_4").velocity_start()] == 1.0
@@ -49,6 +50,7 @@ def test_held_joints_keep_their_angle_and_zero_speed_and_the_others_pass(scene):
     names = actuated_joint_names(plant, scene.hand)
     D, y0 = held_joints_map(plant, scene.hand, {"ring_proximal": 0.03, "ring_middle": 0.04})
     commanded = np.arange(1.0, 31.0)
+    # exact: D is diagonal with 0s and 1s, y0 0 or the held angle: every sum has one non-zero term
     out = D @ commanded + y0
     n = len(names)
     for i, name in enumerate(names):

@@ -35,6 +35,7 @@ def sphere_10mm(sphere):
 
 def test_the_same_seed_gives_the_same_result(sphere, sphere_10mm):
     again = robust_quality(sphere, ErrorDistribution("uniform", 10.0), samples=SAMPLES, seed=0)
+    # exact: the same function on the same input in one process
     assert again.errors == sphere_10mm.errors
     assert _without_wall_time(again.to_json()) == _without_wall_time(sphere_10mm.to_json())
     for mode in ("direct", "compensated"):
@@ -47,7 +48,7 @@ def test_another_seed_draws_other_samples(sphere):
     first = distribution.sample(sphere, 50, np.random.default_rng(0))
     second = distribution.sample(sphere, 50, np.random.default_rng(1))
     assert first != second
-    assert first == distribution.sample(sphere, 50, np.random.default_rng(0))
+    assert first == distribution.sample(sphere, 50, np.random.default_rng(0))  # exact: same seed
 
 
 @pytest.mark.parametrize("kind", ["uniform", "gaussian"])
@@ -57,6 +58,8 @@ def test_a_zero_width_distribution_reproduces_the_zero_error_grasp(sphere, kind)
     compensated_zero = simulator.simulate(PoseError(), estimate=PoseError())
     assert direct_zero.region == "fc"  # the plan holds at zero error
     result = robust_quality(sphere, ErrorDistribution(kind, 0.0), samples=20, seed=4)
+    # exact: zero widths give u * 0.0 + 0.0 = 0.0; p_fc is a count over 20, and the zero-error
+    # grasp is force closure with a wide margin (dq about -0.46)
     assert all(e == PoseError() for e in result.errors)
     assert result.direct.p_fc == float(direct_zero.region == "fc") == 1.0
     assert result.compensated.p_fc == float(compensated_zero.region == "fc")
@@ -72,6 +75,7 @@ def test_statistics_match_the_per_sample_outcomes(sphere_10mm):
     assert sphere_10mm.samples == len(sphere_10mm.errors) == SAMPLES
     for mode in (sphere_10mm.direct, sphere_10mm.compensated):
         assert len(mode.regions) == len(mode.dq) == SAMPLES
+        # exact: integer counts (finite.mean() sums 0/1 exactly) over the same n, one division
         assert mode.p_fc == sum(r == "fc" for r in mode.regions) / SAMPLES
         assert mode.out_fraction == sum(r == "out" for r in mode.regions) / SAMPLES
         finite = np.isfinite(mode.dq)
@@ -85,8 +89,8 @@ def test_statistics_match_the_per_sample_outcomes(sphere_10mm):
 
 def test_uniform_samples_fill_the_box(sphere_10mm):
     shifts = np.array([[e.dx, e.dy, e.dtheta] for e in sphere_10mm.errors])
-    assert np.all(np.abs(shifts[:, :2]) <= 0.010)
-    assert np.all(shifts[:, 2] == 0.0)
+    assert np.all(np.abs(shifts[:, :2]) <= 0.010)  # |u| < 1 times 0.010 rounds to at most 0.010
+    assert np.all(shifts[:, 2] == 0.0)  # exact: the angle width is 0.0
     assert np.abs(shifts[:, :2]).max() > 0.009
 
 
@@ -100,6 +104,7 @@ def test_the_wilson_interval_contains_the_estimate_and_lies_in_the_unit_interval
 def test_the_wilson_interval_has_its_textbook_value():
     # 95 % Wilson interval of 0 in 10 (Agresti & Coull 1998): [0, 0.2775]
     low, high = wilson_interval(0, 10)
+    # exact: the code clamps the lower end to [0, p] = [0, 0]
     assert low == 0.0 and high == pytest.approx(0.27753, abs=1e-5)
     low, high = wilson_interval(5, 10)
     assert (low, high) == pytest.approx((0.23659, 0.76341), abs=1e-5)
@@ -107,6 +112,7 @@ def test_the_wilson_interval_has_its_textbook_value():
 
 def test_the_result_carries_its_wilson_interval(sphere_10mm):
     for mode in (sphere_10mm.direct, sphere_10mm.compensated):
+        # exact: the same function on the same integers
         assert mode.p_fc_interval == wilson_interval(round(mode.p_fc * SAMPLES), SAMPLES)
 
 
@@ -117,7 +123,8 @@ def test_gaussian_samples_are_clipped_to_the_workspace():
     values = np.array([[e.dx, e.dy, e.dtheta] for e in errors])
     assert np.all(np.abs(values[:, :2]) <= MAX_SHIFT)
     assert np.all(np.abs(values[:, 2]) <= block.max_dtheta)
-    assert np.any(np.abs(values[:, :2]) == MAX_SHIFT)  # clipped, not redrawn
+    # clipped, not redrawn (exact: np.clip returns the limits themselves)
+    assert np.any(np.abs(values[:, :2]) == MAX_SHIFT)
     assert np.any(np.abs(values[:, 2]) == block.max_dtheta)
     for error in errors:
         error.validate(block)
@@ -189,7 +196,7 @@ def test_to_json_is_plain_json_in_mm_and_degrees(sphere_10mm):
     assert document["samples"] == SAMPLES and document["seed"] == 0
     for mode in ("direct", "compensated"):
         entry = document[mode]
-        assert entry["p_fc"] == getattr(sphere_10mm, mode).p_fc
+        assert entry["p_fc"] == getattr(sphere_10mm, mode).p_fc  # exact: JSON round-trips floats
         low, high = entry["p_fc_ci95"]
         assert 0.0 <= low <= entry["p_fc"] <= high <= 1.0
         assert set(entry) == {"mode", "p_fc", "p_fc_ci95", "mean_dq", "mean_dq_finite",

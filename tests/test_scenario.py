@@ -434,6 +434,8 @@ def test_value_at_its_range_limit_is_accepted(path, end):
     if (path, end) == ("controller.off_force_n", "high"):
         pytest.skip("off_force_n = 5 N can never be below on_force_n (at most 5 N)")
     scenario = Scenario()
+    # exact: the limit is the very constant validate() compares with (and scene.MAX_TIME_STEP,
+    # the table's 300 mm, are the same literals)
     _set(scenario, path, low if end == "low" else high)
     if (path, end) == ("controller.on_force_n", "low"):
         scenario.controller.off_force_n = _RANGES["controller.off_force_n"][0]
@@ -490,6 +492,7 @@ def test_scene_config_carries_the_plant_fields():
                                            object_xy_mm=[20.0, -30.0], object_yaw_deg=45.0))
     config = scenario.scene_config()
     assert isinstance(config, SceneConfig)
+    # exact: scene_config() copies the fields
     assert config == SceneConfig(object="cuboid_40x60x200",
                                  pose_error=PoseErrorConfig(3.0, -4.0, 10.0), time_step=0.0015,
                                  discrete_contact_approximation="lagged", contact_model="point",
@@ -508,6 +511,7 @@ def test_scene_config_uses_the_scenario_time_step_not_the_scene_default():
 
 
 def test_controller_defaults_give_the_default_gains():
+    # exact: the options' defaults are ControlGains' own defaults, copied back by gains()
     assert ControllerOptions().gains() == ControlGains()
 
 
@@ -516,6 +520,7 @@ def test_controller_options_map_onto_the_gains():
                                 force_ki_1_s=5.0, on_force_n=0.08, off_force_n=0.03,
                                 debounce_samples=4, grasp_time_s=0.3)
     gains = options.gains()
+    # exact: gains() copies the fields, the rest are ControlGains' defaults
     assert (gains.stiffness, gains.damping, gains.mass, gains.force_ki) == (800.0, 20.0, 0.2, 5.0)
     assert (gains.on_force, gains.off_force, gains.debounce, gains.grasp_time) == (
         0.08, 0.03, 4, 0.3)
@@ -600,6 +605,7 @@ def test_dumped_scenario_loads_back_equal(tmp_path):
                                    friction_scale=0.5, mass_scale=2.0)
     path = tmp_path / "dump.yaml"
     path.write_text(yaml_dump_typed(original))
+    # exact: Drake's YAML writes each float in a form that reads back to the same double
     assert load_scenario(path) == original
 
 

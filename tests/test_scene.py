@@ -93,6 +93,8 @@ def test_a_heavier_slipperier_object_is_simulated_while_the_scene_keeps_the_mode
 def test_object_starts_at_its_true_pose(holding):
     scene = add_scene(DiagramBuilder(), SceneConfig(object="cuboid_40x60x200"))
     context = scene.plant.CreateDefaultContext()
+    # exact: X_WO_true has the identity rotation (the identity quaternion gives it back exactly)
+    # and its translation passes through the floating joint unchanged
     assert scene.object_body.EvalPoseInWorld(context).IsExactlyEqualTo(scene.X_WO_true)
 
 
@@ -191,6 +193,7 @@ def test_an_object_outside_the_catalog_is_built_from_its_name():
     assert abs(scene.object_body.EvalPoseInWorld(context).translation()[2]) < 2e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [o.name for o in objects.catalog()])
 def test_the_open_hand_can_be_held_over_every_catalog_object(name):
     held = build_holding_scene(SceneConfig(object=name))

@@ -4,6 +4,10 @@ The grasp actions are a fake (no plant, no IK): lines are sentinels with a start
 fingertip point, each finger has a fixed open-hand fingertip point (where ``retract`` goes, away
 from every line), commands record their mode, arm motions are fixed waypoints. Times are chosen
 well clear of every threshold so that floating-point rounding never decides a test.
+
+The exact comparisons of floats here are of values the supervisor copies: time stamps from its
+input ``t``, the arm's joints and commanded tips, the estimate as ``compensated`` and in the
+estimator request, and the fakes' constants.
 """
 
 from __future__ import annotations
@@ -301,6 +305,7 @@ BLOCK_ARM = estimate(0.0, 0.0, math.radians(30.0))
 
 
 def test_chosen_errors_hit_each_of_the_three_actions():
+    # the zero errors give "none" exactly: a shift of 0.0 is <= an eps1 of 0.0 (both rules)
     assert action_of(SPHERE, SPHERE_NONE.as_pose_error(), True) == "none"
     assert action_of(SPHERE, SPHERE_FINGERS.as_pose_error(), True) == "fingers"
     assert action_of(SPHERE, SPHERE_ARM.as_pose_error(), True) == "arm"
@@ -571,6 +576,7 @@ def test_estimate_fingers_takes_the_replanned_lines_at_once_and_retracts_on_the_
     assert m.hand_command.mode == "retract" and m.hand_command.lines == PLANNED
     assert m.hand_command.probe == ""
     assert m.decisions == ("fingers",) and m.compensations == ("finger",)
+    # exact: relative to no compensation yet, cos(0) = 1 and sin(0) = 0 leave the error as is
     assert run.actions.residuals == [SPHERE_FINGERS.as_pose_error()]
     assert m.arm_moves == 0 and run.actions.moves == []
 
@@ -728,7 +734,7 @@ def test_arm_compensations_used_up_the_fingers_compensate():
     assert m.lines == REPLANNED and m.hand_command.lines == PLANNED
     assert m.hand_command.mode == "retract"
     assert "arm compensations used up: the fingers compensate" in m.notes
-    assert run.actions.residuals == [residual]
+    assert run.actions.residuals == [residual]  # exact: the same relative_to on the same errors
 
 
 def test_zero_arm_compensations_allowed_turns_the_first_arm_decision_into_fingers():
@@ -1170,6 +1176,7 @@ def test_system_periodic_update_advances_the_phase():
     simulator = Simulator(system, context)
     simulator.AdvanceTo(0.015)
     memory = system.memory(simulator.get_context())
+    # exact: the first update is at the event's offset, t = 0.0, the simulation's start
     assert memory.phase == "pregrasp" and memory.log == (("approach", 0.0, 0.0),)
     assert system.GetOutputPort("phase").Eval(context)[0] == PHASES.index("pregrasp")
     assert system.GetOutputPort("hand_command").Eval(context).mode == "reach"
@@ -1190,10 +1197,13 @@ def test_system_reads_the_estimate_port_and_grasps_on_none():
     start = run.memory.phase_start
     system = _system(memory=run.memory, actions=run.actions)
     context = system.CreateDefaultContext()
-    context.SetTime(start + 0.1)
+    # Start and stop between the 0.01 s sample times, so that exactly one update (at about
+    # start + 0.1) falls in between whatever the rounding of the times: starting on a sample
+    # time, whether its update is taken would hang on the last bit of start + 0.1 and k * 0.01.
+    context.SetTime(start + 0.095)
     _fix_inputs(system, context, est=SPHERE_NONE, served=1)
     np.testing.assert_array_equal(system.GetOutputPort("estimate_request").Eval(context),
-                                  [1, 0, 0, 0, 0])
+                                  [1, 0, 0, 0, 0])  # exact: an id, a code and 0.0 copied
     simulator = Simulator(system, context)
     simulator.AdvanceTo(start + 0.105)
     memory = system.memory(context)
@@ -1410,7 +1420,9 @@ def test_a_later_pregrasp_with_every_finger_touching_keeps_them_all():
     run.step(4.0, **run.arm_settled())
     assert run.memory.phase == "pregrasp"
     run.settle(4.5)
-    m = run.answer(5.0, SPHERE_ARM)  # the object where the arm went: nothing left to compensate
+    # the object where the arm went: the residual is SPHERE_ARM minus itself, exactly 0, so
+    # "none" (a shift of 0.0 <= eps1 = 0.0)
+    m = run.answer(5.0, SPHERE_ARM)
     assert m.phase == "grasp" and m.silent == m.released == () and m.grasp_forces == ()
     assert m.hand_command.released == () and run.actions.remainders == []
 

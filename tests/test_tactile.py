@@ -100,6 +100,7 @@ def _outputs(sensor, context):
     return {n: sensor.GetOutputPort(n).Eval(sensor_context) for n in names}
 
 
+@pytest.mark.slow
 def test_normal_force_equals_the_welded_blocks_reaction_within_2_percent(pressed):
     plant, _, diagram, sensor, block, context = pressed
     out = _outputs(sensor, context)
@@ -116,6 +117,7 @@ def test_normal_force_equals_the_welded_blocks_reaction_within_2_percent(pressed
     assert out["normal_force"][index] == pytest.approx(push_x, rel=0.02)
 
 
+@pytest.mark.slow
 def test_contact_normal_is_within_5_degrees_of_the_face_normal(pressed):
     plant, _, diagram, sensor, block, context = pressed
     out = _outputs(sensor, context)
@@ -128,6 +130,7 @@ def test_contact_normal_is_within_5_degrees_of_the_face_normal(pressed):
     assert angle < 5.0
 
 
+@pytest.mark.slow
 def test_contact_location_is_within_1_mm_of_the_true_touch_point(pressed):
     plant, _, diagram, sensor, block, context = pressed
     out = _outputs(sensor, context)
@@ -142,10 +145,13 @@ def test_contact_location_is_within_1_mm_of_the_true_touch_point(pressed):
     assert p_W[0] > centre[0] and np.linalg.norm(p_W - centre) < hand.FINGERTIP_RADIUS
 
 
+@pytest.mark.slow
 def test_pressing_only_the_table_is_no_object_contact(pressed):
     plant, _, diagram, sensor, block, context = pressed
     out = _outputs(sensor, context)
     middle = hand.FINGERS.index("middle")
+    # exact: a fingertip with no object contact keeps the 0.0 fields the code starts from, and
+    # the index tip (its centre 20 mm above the table) has no contact but the block's
     assert out["in_contact"][middle] == 0.0
     assert out["normal_force"][middle] == 0.0 and out["total_force"][middle] == 0.0
     assert out["other_force"][middle] > 0.5
@@ -167,13 +173,14 @@ def _reading(pressed, **sensor_options) -> dict[str, np.ndarray]:
             for name, _ in FINGER_FIELDS}
 
 
+@pytest.mark.slow
 def test_fixed_inputs_give_the_same_reading_and_noise_is_seeded(pressed):
     live = _outputs(pressed[3], pressed[5])
     exact = _reading(pressed, noise=TactileNoise())
     assert np.allclose(exact["normal_force"], live["normal_force"], rtol=1e-9, atol=1e-12)
     noisy = TactileNoise(location_sigma=0.002, force_sigma=0.1, seed=7)
     first, second = _reading(pressed, noise=noisy), _reading(pressed, noise=noisy)
-    for name in first:
+    for name in first:  # exact: the same function, inputs and seed, in one process
         assert np.array_equal(first[name], second[name]), name
     index = hand.FINGERS.index("index")
     step = first["p_FC"][3 * index:3 * index + 3] - exact["p_FC"][3 * index:3 * index + 3]
@@ -187,6 +194,7 @@ def test_fixed_inputs_give_the_same_reading_and_noise_is_seeded(pressed):
     assert first["normal_force"][index] != other["normal_force"][index]
 
 
+@pytest.mark.slow
 def test_a_dead_sensor_reports_nothing_while_the_others_read_as_before(pressed):
     live = _reading(pressed)
     dead = _reading(pressed, dead_fingers=("index",))
@@ -196,6 +204,7 @@ def test_a_dead_sensor_reports_nothing_while_the_others_read_as_before(pressed):
         rows = dead[name].reshape(len(hand.FINGERS), width)
         assert not rows[index].any(), name
         others = np.delete(np.arange(len(hand.FINGERS)), index)
+        # exact: the same measurement of the same inputs; the dead mask only zeroes its finger
         assert np.array_equal(rows[others], live[name].reshape(-1, width)[others]), name
     with pytest.raises(ValueError, match="dead_fingers"):
         _reading(pressed, dead_fingers=("pinky",))
@@ -208,6 +217,7 @@ def test_bad_noise_and_period_are_rejected():
         TactileNoise(force_sigma=float("nan"))
 
 
+@pytest.mark.slow
 def test_the_two_scenes_put_the_fingertip_on_both_sides_of_the_contact_pair():
     """So the sign checks above cover a fingertip that owns id_M and one that owns id_N."""
     sides = set()

@@ -99,5 +99,5 @@ def test_an_object_that_starts_inside_the_open_hand_fails_the_set_up_not_the_str
     assert (result.success, result.failure_reason) == (False, "start_overlap")
     note = next(n for n in result.notes if n.startswith("start overlap: "))
     assert "thumb_fingertip_collision" in note and "approach_height_mm" in note
-    assert result.sim_time_s == 0.0
+    assert result.sim_time_s == 0.0  # exact: never simulated, the clock stays at its initial 0
     json.dumps(result.to_json(), allow_nan=False)
