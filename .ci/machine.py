@@ -2,7 +2,8 @@
 
 `python .ci/machine.py` prints the CPU model and count, NumPy's SIMD extensions (baseline and the
 ones its runtime dispatch uses here), the OpenBLAS kernel set chosen for this CPU, and the versions
-of Python, Drake, NumPy and SciPy (`adagrasp_drake.manifest`, which every trial result records).
+of Python, Drake, NumPy and SciPy (`adagrasp_drake.manifest`, which every trial result records);
+with `--constraints constraints.txt`, the packages installed at another version than it pins.
 
 `python .ci/machine.py --narrowed-env` prints shell assignments that make NumPy and OpenBLAS take
 other code paths on this same CPU: `NPY_DISABLE_CPU_FEATURES` switches off every SIMD extension
@@ -46,16 +47,41 @@ def narrowed_env() -> dict[str, str]:
     return env
 
 
+def constraint_differences(path: str) -> list[str]:
+    """The packages of the constraints file ``path`` installed at another version, or not."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    differences = []
+    with open(path, encoding="utf-8") as lines:
+        for line in lines:
+            name, _, pinned = line.split("#")[0].strip().partition("==")
+            if not pinned:
+                continue
+            try:
+                installed = version(name)
+            except PackageNotFoundError:
+                installed = "not installed"
+            if installed != pinned:
+                differences.append(f"{name}: {installed} (constraints: {pinned})")
+    return differences
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--narrowed-env", action="store_true",
                         help="print export lines that narrow NumPy's and OpenBLAS's paths")
+    parser.add_argument("--constraints", metavar="FILE",
+                        help="also list the packages installed at another version than FILE pins")
     args = parser.parse_args(argv)
     if args.narrowed_env:
         for name, value in narrowed_env().items():
             print(f"export {name}='{value}'")
         return 0
     print("\n".join(describe(run_manifest())))
+    if args.constraints:
+        differences = constraint_differences(args.constraints)
+        print(f"installed versions differ from {args.constraints}: " + "; ".join(differences)
+              if differences else f"installed versions match {args.constraints}")
     print(f"NPY_DISABLE_CPU_FEATURES={os.environ.get('NPY_DISABLE_CPU_FEATURES', '')!r} "
           f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '')!r}")
     return 0

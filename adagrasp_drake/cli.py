@@ -1,6 +1,7 @@
 """The ``adagrasp`` command line: run a ``grasp`` trial, a success-rate ``campaign`` and its
-``report``, write the ``diagram`` graph, rate a grasp's ``robust`` quality under pose uncertainty, ``show`` a scene, list ``objects``, print a
-``plan``, draw grasp-quality ``map``s, derive the ``compensation`` table.
+``report`` and ``replay`` one of its trials, write the ``diagram`` graph, rate a grasp's
+``robust`` quality under pose uncertainty, ``show`` a scene, list ``objects``, print a ``plan``,
+write the catalog's ``plans``, draw grasp-quality ``map``s, derive the ``compensation`` table.
 
 Bad input (unknown object or field, out-of-range pose error, unreadable scenario) prints one line
 ``adagrasp: error: ...`` and exits with code 2, writing no file.
@@ -123,6 +124,31 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plans(args: argparse.Namespace) -> int:
+    from adagrasp_drake.files import write_atomically
+    from adagrasp_drake.planning import load_plans, plan_grasp, plans_yaml
+
+    out = Path(args.out)
+    _check_writable("--out", out)
+    models = [objects.get(name) for name in args.objects or ()] or list(objects.catalog())
+    plans = load_plans(out) if args.objects else {}  # --objects replaces only theirs
+    failures = []
+    for obj in models:
+        start = time.perf_counter()
+        try:
+            plans[obj.name] = plan_grasp(obj)
+        except ValueError as error:
+            failures.append(f"{obj.name}: {error}")
+        print(f"  {obj.name:<24} {time.perf_counter() - start:5.1f} s", file=sys.stderr,
+              flush=True)
+    if failures:
+        raise UsageError("no plan for " + "; ".join(failures) + f"; {out} not written")
+    write_atomically({out: plans_yaml(list(plans.values()), f"adagrasp plans --out {out}")
+                      .encode()})
+    print(f"wrote {out}: {len(plans)} planned grasps")
+    return 0
+
+
 def _finite(name: str, value: float, low: float, high: float, unit: str) -> float:
     """``value`` if it is finite and within (low, high], else a UsageError naming ``name``."""
     if not (math.isfinite(value) and low < value <= high):
@@ -221,11 +247,12 @@ def _summary(result) -> str:
     return "\n".join(lines)
 
 
-def _cmd_grasp(args: argparse.Namespace) -> int:
+def _run_shown_trial(scenario, args: argparse.Namespace, title: str):
+    """Simulate ``scenario`` with the view, plot and output options of ``grasp`` and
+    ``replay`` (``--html``, ``--meshcat``, ``--port``, ``--plot``, ``--json``); its result."""
     from adagrasp_drake.trial import run_trial
     from adagrasp_drake.visualization import start_meshcat
 
-    scenario = _grasp_scenario(args)
     for option in ("html", "plot"):
         path = getattr(args, option)
         if path is not None:
@@ -239,8 +266,14 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     if args.plot:
         from adagrasp_drake.plotting import write_trial_plot
 
-        write_trial_plot(log, args.plot, title=f"{result.object}, {result.strategy}")
+        write_trial_plot(log, args.plot, title=title)
     print(json.dumps(result.to_json(), indent=2) if args.json else _summary(result), flush=True)
+    return result
+
+
+def _cmd_grasp(args: argparse.Namespace) -> int:
+    scenario = _grasp_scenario(args)
+    _run_shown_trial(scenario, args, f"{scenario.object}, {scenario.strategy}")
     if args.meshcat:
         _keep_meshcat_open()
     return 0
@@ -287,7 +320,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     _check_writable("--store", store)
     run = run_campaign(config, store, backend=args.backend, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.no_progress,
-                       retry_unfinished=args.retry_unfinished)
+                       retry_unfinished=args.retry_unfinished,
+                       allow_identity_change=args.allow_identity_change)
     print(f"{store}: {run.planned} trials planned, {run.already_stored} already stored, "
           f"{run.ran} run now in {run.wall_time_s:.0f} s ({run.successes} successes, "
           f"{run.unfinished} did not finish)")
@@ -302,17 +336,36 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     with ResultsStore(args.store) as store:
         rows = store.rows()
+        runs = store.runs()
         config = config_from_json(store.config_text) if store.config_text else None
     if not rows:
         raise UsageError(f"results store {args.store!r} holds no trials yet")
     out = Path(args.out) if args.out else Path(args.store).resolve().parent
-    if not out.is_dir():
-        raise UsageError(f"--out: folder {str(out)!r} does not exist")
-    summary = summarize(rows, config)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {str(out)!r} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    summary = summarize(rows, config, runs=runs, store=args.store)
     paths = write_report(summary, out, Path(args.store).stem)
     print(markdown(summary))
     print("wrote " + ", ".join(str(path) for path in paths))
     return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from adagrasp_drake.replay import identity_changes, reproduces, stored_trial
+
+    row, scenario = stored_trial(args.store, args.key)
+    result = _run_shown_trial(scenario, args, f"{row.key}, replayed").to_json()
+    for line in identity_changes(row, result):
+        print(f"  since it was stored: {line}", file=sys.stderr)
+    differences = reproduces(row, result)
+    for line in differences:
+        print(f"  differs: {line}", file=sys.stderr)
+    print(f"{row.key}: " + ("reproduced (outcome, failure reason, final dQ)" if not differences
+                            else "did NOT reproduce"), file=sys.stderr, flush=True)
+    if args.meshcat:
+        _keep_meshcat_open()
+    return 0 if not differences else 1
 
 
 def _cmd_diagram(args: argparse.Namespace) -> int:
@@ -382,14 +435,28 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument("--scheduler", help="the Dask scheduler, tcp://HOST:PORT")
     campaign.add_argument("--retry-unfinished", action="store_true",
                           help="run stored errors, timeouts and crashes again")
+    campaign.add_argument("--allow-identity-change", action="store_true",
+                          help="resume a store run under other rules, plans, models or package "
+                          "version (recorded in the store)")
     campaign.add_argument("--no-progress", action="store_true", help="no progress bar")
     campaign.set_defaults(run=_cmd_campaign)
 
     report = commands.add_parser(
         "report", help="success rates and statistics of a campaign (Markdown, CSV, PNG)")
     report.add_argument("store", help="the campaign's SQLite results store")
-    report.add_argument("--out", help="folder for STORE.csv, .md, .png (default: the store's)")
+    report.add_argument("--out", help="folder for STORE.csv, .md, .png (default: the store's; "
+                        "created if missing)")
     report.set_defaults(run=_cmd_report)
+
+    replay = commands.add_parser(
+        "replay", help="re-run a stored campaign trial, check that it reproduces, show it")
+    replay.add_argument("store", help="the campaign's SQLite results store")
+    replay.add_argument("key", help="the trial's key, OBJECT/RANGE/INDEX/STRATEGY "
+                        "(adagrasp report lists the failed ones)")
+    _add_view_options(replay)
+    replay.add_argument("--plot", help="write the fingertip/force/state-function figure (PNG)")
+    replay.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    replay.set_defaults(run=_cmd_replay)
 
     graph = commands.add_parser("diagram", help="write the grasp diagram's system graph (DOT)")
     graph.add_argument("--out", default=str(Path("diagrams") / "grasp_diagram.dot"),
@@ -412,6 +479,14 @@ def _parser() -> argparse.ArgumentParser:
     planned.add_argument("--object", required=True, help="object name")
     planned.add_argument("--json", action="store_true", help="print JSON")
     planned.set_defaults(run=_cmd_plan)
+
+    plans = commands.add_parser(
+        "plans", help="plan the catalog's grasps and write them (diagrams/planned_grasps.yaml)")
+    plans.add_argument("--out", required=True, help="YAML file to write, e.g. "
+                       "diagrams/planned_grasps.yaml")
+    plans.add_argument("--objects", nargs="+",
+                       help="plan only these again, keeping the file's others (default: all)")
+    plans.set_defaults(run=_cmd_plans)
 
     quality = commands.add_parser(
         "map", help="grasp-quality maps of an object's planned grasp (PNG, CSV, JSON)")

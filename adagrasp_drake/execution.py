@@ -19,24 +19,21 @@ import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
-from datetime import datetime, timezone
 from pathlib import Path
 
 from adagrasp_drake.campaign import CampaignConfig, TrialSpec, plan_trials
-from adagrasp_drake.store import ResultsStore, TrialRow
+from adagrasp_drake.identity import campaign_identity
+from adagrasp_drake.manifest import run_manifest
+from adagrasp_drake.store import ResultsStore, StoreMismatch, TrialRow, utc_now
 from adagrasp_drake.trial_worker import DEFAULT_RUNNER
 
 BACKENDS = ("local", "dask")
 
 
-def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
-
-
 def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
             runner: str = DEFAULT_RUNNER) -> TrialRow:
     """Run ``spec``'s trial in a new process and return its row (never raises)."""
-    started, clock = _now(), time.monotonic()
+    started, clock = utc_now(), time.monotonic()
     task = json.dumps({"runner": runner, "scenario": asdict(spec.scenario)})
     status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
@@ -72,8 +69,8 @@ def make_row(spec: TrialSpec, config_hash: str, started: str, wall_s: float, sta
         dx_mm=e.dx_mm, dy_mm=e.dy_mm, dtheta_deg=e.dtheta_deg, status=status,
         success=bool(done and result["success"]),
         failure_reason=result["failure_reason"] if done else status, error=error, result=result,
-        started_at=started, finished_at=_now(), wall_time_s=round(wall_s, 3),
-        sim_time_s=result["sim_time_s"] if done else None)
+        started_at=started, finished_at=utc_now(), wall_time_s=round(wall_s, 3),
+        sim_time_s=result["sim_time_s"] if done else None, scenario=asdict(spec.scenario))
 
 
 @dataclass
@@ -91,19 +88,25 @@ class CampaignRun:
 def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str = "local",
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = True, retry_unfinished: bool = False,
+                 allow_identity_change: bool = False,
                  runner: str = DEFAULT_RUNNER) -> CampaignRun:
     """Run the trials of ``config`` that ``store_path`` does not hold yet (see the module
     docstring). ``retry_unfinished`` first forgets stored errors, timeouts and crashes.
     Raises ValueError for a bad configuration, backend or worker count, an unreachable
-    scheduler, or a store of another campaign, before anything is written."""
+    scheduler, a store of another campaign, or one run under another identity (unless
+    ``allow_identity_change``, which the store records), before any trial is written."""
     config.validate()
-    pool = open_backend(backend, workers, scheduler)
     specs = plan_trials(config)
     digest = config.digest()
+    manifest = run_manifest(campaign_identity(config))
+    pool = open_backend(backend, workers, scheduler)
     start = time.monotonic()
     try:
         with ResultsStore(store_path, config_hash=digest, create=True,
                           config_text=config.to_json()) as store:
+            if not allow_identity_change:
+                _check_stored_scenarios(store, specs)
+            store.begin_run(manifest, allow_identity_change=allow_identity_change)
             if retry_unfinished:
                 store.forget(("error", "timeout", "crashed"))
             stored = store.keys()
@@ -124,6 +127,19 @@ def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str
         pool.close()
     return CampaignRun(len(specs), len(specs) - len(todo), len(todo), successes, unfinished,
                        round(time.monotonic() - start, 3))
+
+
+def _check_stored_scenarios(store: ResultsStore, specs: list[TrialSpec]) -> None:
+    """StoreMismatch unless every stored trial's scenario is the one planned now for its key
+    (a trial key names object, range, index and strategy, not the drawn error)."""
+    planned = {spec.key: asdict(spec.scenario) for spec in specs}
+    differ = [row.key for row in store.rows()
+              if row.scenario is not None and planned.get(row.key, row.scenario) != row.scenario]
+    if differ:
+        raise StoreMismatch(
+            f"results store {str(store.path)!r}: {len(differ)} stored trials have another "
+            f"scenario than this campaign plans for their keys (first: {differ[0]}); use a new "
+            "store, or resume anyway with --allow-identity-change (recorded in the store)")
 
 
 def _progress(total: int, initial: int, enabled: bool):
@@ -177,7 +193,7 @@ class DaskCluster:
             try:
                 yield future.result()
             except Exception as error:  # the worker itself died: the trial crashed
-                yield make_row(futures[future], digest, _now(), 0.0, "crashed", None,
+                yield make_row(futures[future], digest, utc_now(), 0.0, "crashed", None,
                                f"{type(error).__name__}: {' '.join(str(error).split())}")
 
     def close(self) -> None:

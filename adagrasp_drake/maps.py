@@ -25,8 +25,6 @@ import csv
 import io
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -34,6 +32,7 @@ from typing import Optional
 import numpy as np
 
 from adagrasp_drake import objects
+from adagrasp_drake.files import write_atomically
 from adagrasp_drake.grasp_simulation import OVERTRAVEL, GraspSimulator
 from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.planning import GraspPlan, planned_grasp
@@ -344,23 +343,6 @@ def _csv_text(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def _write_atomically(files: dict[Path, bytes]) -> None:
-    """Write every file to a temporary name in its folder, then rename them all into place."""
-    staged = []
-    try:
-        for path, data in files.items():
-            handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-            staged.append((temp, path))
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-        for temp, path in staged:
-            os.replace(temp, path)
-    finally:
-        for temp, _ in staged:
-            if os.path.exists(temp):
-                os.unlink(temp)
-
-
 def write_maps(obj: ObjectModel, out_dir: str | Path, plan: GraspPlan | None = None, *,
                range_m: float = RANGE, step_m: float = STEP,
                theta_step_deg: float = THETA_STEP_DEG) -> tuple[Path, ...]:
@@ -414,7 +396,7 @@ def write_maps(obj: ObjectModel, out_dir: str | Path, plan: GraspPlan | None = N
     files[out_dir / f"{name}_maps.json"] = (json.dumps(document, indent=1, allow_nan=False)
                                              + "\n").encode()
     out_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomically(files)
+    write_atomically(files)
     return tuple(files)
 
 
@@ -646,7 +628,7 @@ def write_compensation_table(table: CompensationTable, path: str | Path,
     path = Path(path)
     if not path.parent.is_dir():
         raise ValueError(f"--out: folder {str(path.parent)!r} does not exist")
-    _write_atomically({path: compensation_yaml(table, command).encode()})
+    write_atomically({path: compensation_yaml(table, command).encode()})
     return path
 
 

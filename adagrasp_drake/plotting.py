@@ -16,7 +16,7 @@ import numpy as np
 
 from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
 from adagrasp_drake.hand import FINGERS
-from adagrasp_drake.maps import _write_atomically
+from adagrasp_drake.files import write_atomically
 from adagrasp_drake.systems.supervisor import PHASES
 
 if TYPE_CHECKING:
@@ -125,5 +125,5 @@ def write_trial_plot(log: TrialLog, path: str | Path, *, title: str = "") -> Pat
     if path.is_dir():
         raise ValueError(f"trial plot path {str(path)!r} is a folder, expected a file name")
     t = _check_log(log)
-    _write_atomically({path: _trial_figure(log, t, title)})
+    write_atomically({path: _trial_figure(log, t, title)})
     return path

@@ -10,7 +10,10 @@ counted apart), and gathers:
   second pre-grasp, after the arm has turned it) against the true error, position
   ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
 * the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
-* the mean simulated and wall-clock duration of a finished trial per strategy.
+* the mean simulated and wall-clock duration of a finished trial per strategy;
+* the failed trials, each with the ``adagrasp replay`` command that re-runs it;
+* the runs of the campaign, each with the manifest of what ran it (code, libraries, machine,
+  the campaign's identity) and any allowed change of identity.
 
 :func:`write_report` writes it as CSV and Markdown, and a PNG bar chart in the manner of the
 paper's Figure 23 (one panel per range, the objects along x, one bar per strategy).
@@ -27,8 +30,9 @@ from pathlib import Path
 
 from adagrasp_drake import objects
 from adagrasp_drake.campaign import CampaignConfig, plan_trials
-from adagrasp_drake.maps import _write_atomically
-from adagrasp_drake.store import TrialRow
+from adagrasp_drake.files import write_atomically
+from adagrasp_drake.manifest import describe
+from adagrasp_drake.store import RunRecord, TrialRow
 
 RANGE_ORDER = ("small", "medium", "large")
 """The default ranges' order; other names follow in order of appearance."""
@@ -74,6 +78,9 @@ class Summary:
     sim_time_s: dict[str, list[float]]
     wall_time_s: dict[str, list[float]]
     planned: int | None = None
+    failed: list[tuple[str, str]] = field(default_factory=list)
+    runs: list[RunRecord] = field(default_factory=list)
+    store: str = "STORE"
 
     def total(self, *, object: str | None = None, error_range: str | None = None,
               strategy: str | None = None) -> Cell:
@@ -93,19 +100,23 @@ def _ordered(names) -> list[str]:
                                        seen.index(n)))
 
 
-def summarize(rows: list[TrialRow], config: CampaignConfig | None = None) -> Summary:
+def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
+              runs: list[RunRecord] = (), store: str = "STORE") -> Summary:
     """The :class:`Summary` of a campaign's stored trials; with the campaign's ``config``, in
-    its order of objects and strategies, and with the number of trials it plans."""
+    its order of objects and strategies, and with the number of trials it plans; with the
+    store's ``runs`` (their manifests) and its path ``store`` (for the replay commands)."""
     cells: dict[tuple[str, str, str], Cell] = defaultdict(Cell)
     estimation: dict[str, ErrorStats] = defaultdict(ErrorStats)
     compensation: dict[str, Counter] = defaultdict(Counter)
     reasons: dict[str, Counter] = defaultdict(Counter)
     sim_time: dict[str, list[float]] = defaultdict(list)
     wall_time: dict[str, list[float]] = defaultdict(list)
+    failed = []
     for row in rows:
         cells[row.object, row.error_range, row.strategy].add(row)
         if not row.success:
             reasons[row.strategy][row.failure_reason or "unknown"] += 1
+            failed.append((row.key, row.failure_reason or "unknown"))
         if row.status != "done":
             continue
         sim_time[row.strategy].append(row.sim_time_s)
@@ -126,7 +137,8 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None) -> Sum
     return Summary(objects=names, ranges=_ordered(r.error_range for r in rows),
                    strategies=strategies, cells=dict(cells), estimation=dict(estimation),
                    compensation=dict(compensation), reasons=dict(reasons),
-                   sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned)
+                   sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned,
+                   failed=failed, runs=list(runs), store=store)
 
 
 def _shape(name: str) -> str:
@@ -212,6 +224,16 @@ def markdown(summary: Summary) -> str:
         sim, wall = summary.sim_time_s.get(strategy, []), summary.wall_time_s.get(strategy, [])
         rows.append([strategy, str(len(sim)), _stats(sim)[0], _stats(wall)[0]])
     out += _md_table(rows)
+    out += ["", "## Failed trials", ""]
+    out += [f"- {key} ({reason}): `adagrasp replay {summary.store} {key}`"
+            for key, reason in summary.failed] or ["None."]
+    out += ["", "## Runs (what ran the campaign)", ""]
+    for run in summary.runs:
+        out += [f"- {run.started_at}: " + "; ".join(describe(run.manifest))]
+        if run.note:
+            out += [f"  - note: {run.note}"]
+    if not summary.runs:
+        out += ["No run recorded (a store written before manifests were kept)."]
     return "\n".join(out) + "\n"
 
 
@@ -277,5 +299,5 @@ def write_report(summary: Summary, folder: str | Path, stem: str) -> tuple[Path,
     files = {folder / f"{stem}.csv": csv_text(summary).encode(),
              folder / f"{stem}.md": markdown(summary).encode(),
              folder / f"{stem}.png": figure_png(summary)}
-    _write_atomically(files)
+    write_atomically(files)
     return tuple(files)

@@ -2,9 +2,15 @@
 
 Each row is committed in its own transaction as its trial finishes (write-ahead log, full sync),
 so a campaign killed at any moment, even by ``kill -9``, loses at most the trials still running,
-and the trial key is the primary key, so no trial is ever stored twice. The store also keeps the
-campaign's configuration and its hash: a store holds one campaign, and resuming it with another
-configuration is refused.
+and the trial key is the primary key, so no trial is ever stored twice. A row keeps the trial's
+whole scenario (``adagrasp replay`` re-runs it) and its JSON result, whose manifest names the
+code, libraries and machine that ran it.
+
+The store keeps its campaign's configuration and identity (:mod:`adagrasp_drake.identity`: the
+configuration, the rules, plans and models of its objects, the package version) and one record
+per run of the campaign, with that run's manifest. A store holds one campaign: another
+configuration is refused; resuming under another identity (a rule, a plan or a model changed)
+is refused with what changed, unless explicitly allowed, and the allowance is recorded.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 import json
 import sqlite3
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 STATUSES = ("done", "error", "timeout", "crashed")
@@ -20,6 +27,11 @@ STATUSES = ("done", "error", "timeout", "crashed")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS campaign (name TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    started_at TEXT NOT NULL,
+    manifest_json TEXT NOT NULL,
+    note TEXT
+);
 CREATE TABLE IF NOT EXISTS trials (
     key TEXT PRIMARY KEY,
     config_hash TEXT NOT NULL,
@@ -39,19 +51,23 @@ CREATE TABLE IF NOT EXISTS trials (
     started_at TEXT NOT NULL,
     finished_at TEXT NOT NULL,
     wall_time_s REAL NOT NULL,
-    sim_time_s REAL
+    sim_time_s REAL,
+    scenario_json TEXT
 );
 """
 
 COLUMNS = ("key", "config_hash", "object", "error_range", "trial_index", "strategy", "seed",
            "dx_mm", "dy_mm", "dtheta_deg", "status", "success", "failure_reason", "error",
-           "result_json", "started_at", "finished_at", "wall_time_s", "sim_time_s")
+           "result_json", "started_at", "finished_at", "wall_time_s", "sim_time_s",
+           "scenario_json")
 
 
 @dataclass(frozen=True)
 class TrialRow:
     """One stored trial. ``result`` is the trial's JSON result (None unless ``done``);
-    ``error`` what went wrong otherwise. Times are ISO 8601 UTC, durations s."""
+    ``error`` what went wrong otherwise; ``scenario`` the trial's whole scenario
+    (``dataclasses.asdict``; None in stores written before it was kept). Times are ISO 8601
+    UTC, durations s."""
 
     key: str
     config_hash: str
@@ -72,18 +88,40 @@ class TrialRow:
     finished_at: str
     wall_time_s: float
     sim_time_s: float | None
+    scenario: dict | None = None
 
     def values(self) -> tuple:
         fields = {**self.__dict__, "success": int(self.success),
-                  "result_json": None if self.result is None else json.dumps(self.result)}
+                  "result_json": _json_or_none(self.result),
+                  "scenario_json": _json_or_none(self.scenario)}
         return tuple(fields[c] for c in COLUMNS)
 
     @classmethod
     def from_values(cls, values: tuple) -> TrialRow:
         data = dict(zip(COLUMNS, values))
-        text = data.pop("result_json")
+        result, scenario = data.pop("result_json"), data.pop("scenario_json")
         return cls(**{**data, "success": bool(data["success"]),
-                      "result": None if text is None else json.loads(text)})
+                      "result": None if result is None else json.loads(result),
+                      "scenario": None if scenario is None else json.loads(scenario)})
+
+
+def _json_or_none(value) -> str | None:
+    return None if value is None else json.dumps(value, sort_keys=True)
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run of the campaign into the store: when, the manifest of the process that ran it
+    (with the campaign identity), and a note (an allowed change of identity)."""
+
+    started_at: str
+    manifest: dict
+    note: str | None
+
+
+def utc_now() -> str:
+    """Now, as ISO 8601 UTC to the millisecond (the store's time stamps)."""
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
 
 
 class StoreMismatch(ValueError):
@@ -106,6 +144,9 @@ class ResultsStore:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=FULL")
             self._db.executescript(_SCHEMA)
+            columns = {row[1] for row in self._db.execute("PRAGMA table_info(trials)")}
+            if "scenario_json" not in columns:  # a store from before scenarios were kept
+                self._db.execute("ALTER TABLE trials ADD COLUMN scenario_json TEXT")
             stored = dict(self._db.execute("SELECT name, value FROM campaign"))
         except sqlite3.DatabaseError as error:
             raise StoreMismatch(f"{str(self.path)!r} is not a results store: {error}") from None
@@ -124,6 +165,48 @@ class ResultsStore:
                     f"{stored.get('config_hash')}, this one {config_hash}); use a new store")
         self.config_hash = stored.get("config_hash")
         self.config_text = stored.get("config")
+
+    @property
+    def identity(self) -> dict | None:
+        """The identity the campaign was last run under (None before its first run, or in a
+        store written before identities were kept)."""
+        text = dict(self._db.execute("SELECT name, value FROM campaign")).get("identity")
+        return None if text is None else json.loads(text)
+
+    def begin_run(self, manifest: dict, *, allow_identity_change: bool = False) -> RunRecord:
+        """Record a run of the campaign by the process of ``manifest`` (which holds the
+        campaign's ``identity``). A store whose trials were run under another identity is
+        refused with what changed, unless ``allow_identity_change``: the new identity is then
+        kept and the change noted in the run's record."""
+        identity = manifest["identity"]
+        stored = self.identity
+        note = None
+        if stored != identity and (stored is not None or self.keys()):
+            from adagrasp_drake.identity import changed
+
+            what = ("the store records no identity (written by an older version)"
+                    if stored is None else "changed: " + "; ".join(changed(stored, identity)))
+            if not allow_identity_change:
+                raise StoreMismatch(
+                    f"results store {str(self.path)!r} was run under another identity ({what}); "
+                    "its trials and new ones would not be comparable. Use a new store, or "
+                    "resume anyway with --allow-identity-change (recorded in the store)")
+            note = (f"resumed under identity {identity['digest']} with "
+                    f"--allow-identity-change; {what}")
+        run = RunRecord(utc_now(), manifest, note)
+        with self._db:
+            self._db.execute("BEGIN IMMEDIATE")
+            self._db.execute("INSERT OR REPLACE INTO campaign VALUES ('identity', ?)",
+                             (json.dumps(identity, sort_keys=True),))
+            self._db.execute("INSERT INTO runs VALUES (?, ?, ?)",
+                             (run.started_at, json.dumps(manifest, sort_keys=True), note))
+        return run
+
+    def runs(self) -> list[RunRecord]:
+        """Every recorded run of the campaign, oldest first."""
+        cursor = self._db.execute("SELECT started_at, manifest_json, note FROM runs "
+                                  "ORDER BY rowid")
+        return [RunRecord(t, json.loads(m), note) for t, m, note in cursor]
 
     def close(self) -> None:
         self._db.close()
@@ -145,8 +228,8 @@ class ResultsStore:
         try:
             with self._db:
                 self._db.execute("BEGIN IMMEDIATE")
-                self._db.execute(f"INSERT INTO trials VALUES ({', '.join('?' * len(COLUMNS))})",
-                                 row.values())
+                self._db.execute(f"INSERT INTO trials ({', '.join(COLUMNS)}) VALUES "
+                                 f"({', '.join('?' * len(COLUMNS))})", row.values())
         except sqlite3.IntegrityError:
             return False
         return True

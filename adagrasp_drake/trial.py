@@ -42,6 +42,8 @@ from pydrake.systems.framework import EventStatus
 
 from adagrasp_drake import hand, objects
 from adagrasp_drake.diagram import GraspDiagram, build_grasp_diagram
+from adagrasp_drake.identity import scenario_identity
+from adagrasp_drake.manifest import run_manifest
 from adagrasp_drake.planning import grasp_quality
 from adagrasp_drake.scenario import Scenario
 from adagrasp_drake.scene import real_object
@@ -87,7 +89,8 @@ class TrialResult:
     """The judged outcome of one trial (see the module docstring); lengths in mm, angles in deg
     as in the JSON. ``estimated_error`` is the last estimate, ``estimates`` all of them (each
     relative to the nominal pose), ``decisions`` the compensation rule's answers in turn
-    ("none", "fingers", "arm"), ``compensation`` the highest level used."""
+    ("none", "fingers", "arm"), ``compensation`` the highest level used, ``manifest`` what ran
+    the trial (:func:`~adagrasp_drake.manifest.run_manifest`, with the trial's identity)."""
 
     object: str
     strategy: str
@@ -108,6 +111,7 @@ class TrialResult:
     sim_time_s: float
     wall_time_s: float
     notes: list[str] = field(default_factory=list)
+    manifest: dict = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
@@ -128,6 +132,7 @@ class TrialResult:
             "phases": self.phases, "palm_contact": self.palm_contact,
             "sim_time_s": self.sim_time_s, "wall_time_s": round(self.wall_time_s, 3),
             "real_time_factor": round(self.real_time_factor, 3), "notes": self.notes,
+            "manifest": self.manifest,
         })
 
 
@@ -209,7 +214,9 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     log = _collect_log(grasp, context)
     if failure is not None:
         log = _finite_rows(log)
-    return judge(grasp, context, log, wall, failure=failure, failure_reason=reason), log
+    result = judge(grasp, context, log, wall, failure=failure, failure_reason=reason)
+    result.manifest = run_manifest(scenario_identity(scenario, grasp.plan))
+    return result, log
 
 
 def _finite_rows(log: TrialLog) -> TrialLog:

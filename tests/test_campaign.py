@@ -321,6 +321,43 @@ def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_pat
     assert _results(store) == _results(uninterrupted)  # exact: as in the resume test above
 
 
+@pytest.mark.slow
+def test_every_stored_trial_keeps_its_scenario_and_the_manifest_of_what_ran_it(uninterrupted):
+    from dataclasses import asdict
+
+    from adagrasp_drake.identity import campaign_identity, digest
+    from adagrasp_drake.manifest import run_manifest
+
+    config = load_campaign(_write(uninterrupted.parent))
+    planned = {spec.key: spec for spec in plan_trials(config)}
+    with ResultsStore(uninterrupted) as s:
+        rows, runs, stored_identity = s.rows(), s.runs(), s.identity
+    assert stored_identity == campaign_identity(config)
+    assert len(runs) == 1 and runs[0].manifest == run_manifest(stored_identity)
+    here = run_manifest()
+    for row in rows:
+        assert row.scenario == asdict(planned[row.key].scenario)
+        manifest = row.result["manifest"]
+        assert manifest["identity"]["scenario"] == digest(row.scenario)
+        for name in ("package", "git", "python", "drake", "numpy", "scipy", "cpu", "platform"):
+            assert manifest[name] == here[name], name
+
+
+@pytest.mark.slow
+def test_replay_reruns_a_stored_trial_and_says_it_reproduced(uninterrupted, tmp_path, capsys):
+    key = "sphere_d72/small/0/adaptive"
+    plot = tmp_path / "replay.png"
+    assert cli.main(["replay", str(uninterrupted), key, "--plot", str(plot), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert f"{key}: reproduced (outcome, failure reason, final dQ)" in captured.err
+    with ResultsStore(uninterrupted) as s:
+        stored = next(r for r in s.rows() if r.key == key).result
+    again = json.loads(captured.out)
+    for name in ("success", "failure_reason", "final_dq", "object_lift_mm", "estimates"):
+        assert again[name] == stored[name], name  # exact: the same trial, code and machine
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 # --- the report ---------------------------------------------------------------------------------
 
 @pytest.mark.slow

@@ -1,13 +1,36 @@
-"""Planned grasps: force closure at zero error, consistent geometry, deterministic."""
+"""Planned grasps: force closure at zero error, consistent geometry, deterministic, shipped."""
 
 import numpy as np
 import pytest
 
-from adagrasp_drake import hand, objects
+from adagrasp_drake import cli, hand, objects
 from adagrasp_drake.kinematics import FINGER
-from adagrasp_drake.planning import plan_grasp, planned_grasp
+from adagrasp_drake.paths import diagrams_dir
+from adagrasp_drake.planning import (
+    PLANS_FILE,
+    load_plans,
+    plan_from_data,
+    plan_grasp,
+    plan_to_data,
+    planned_grasp,
+    shipped_plans,
+)
 
 NAMES = [o.name for o in objects.catalog()]
+
+
+def _assert_same_plan(a, b, atol=1e-9):
+    """The same fingers and approach, and every number within ``atol`` (m, rad, N): another
+    CPU's rounding moves a plan computed again by far less."""
+    data_a, data_b = plan_to_data(a), plan_to_data(b)
+    assert [f["finger"] for f in data_a["fingers"]] == [f["finger"] for f in data_b["fingers"]]
+    assert data_a["approach"] == data_b["approach"] and data_a["object"] == data_b["object"]
+    np.testing.assert_allclose(data_a["X_OP"], data_b["X_OP"], rtol=0, atol=atol)
+    assert data_a["dq"] == pytest.approx(data_b["dq"], abs=atol)
+    for fa, fb in zip(data_a["fingers"], data_b["fingers"]):
+        for key in ("E", "d", "I", "q_contact", "tip_at_contact"):
+            np.testing.assert_allclose(fa[key], fb[key], rtol=0, atol=atol, err_msg=key)
+        assert fa["force"] == pytest.approx(fb["force"], abs=atol)
 
 
 @pytest.mark.slow
@@ -15,6 +38,7 @@ NAMES = [o.name for o in objects.catalog()]
 def test_every_catalog_object_has_a_force_closure_plan_with_consistent_geometry(name):
     obj = objects.get(name)
     plan = planned_grasp(name)
+    _assert_same_plan(plan, plan_grasp(obj))  # the shipped plan is the planner's
     assert plan.dq < 0.0
     assert plan.finger_names[0] == "thumb" and len(plan.fingers) >= 3
     for finger in plan.fingers:
@@ -107,3 +131,46 @@ def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
     plan = plan_grasp(objects.get("cylinder_d40_h200"), palm_reachable=reachable)
     # exact: both plans come from the same candidate list, sorted by dq, in one process
     assert reachable(plan.X_OP) and plan.dq < 0.0 and plan.dq >= free.dq
+
+
+def test_every_catalog_object_ships_its_plan_and_it_reads_back_exactly():
+    assert sorted(shipped_plans()) == sorted(NAMES)
+    for name in ("sphere_d72", "cuboid_40x60x200"):
+        plan = shipped_plans()[name]
+        again = plan_from_data(plan_to_data(plan))
+        # exact: YAML writes a float's shortest repr, which reads back to the same double
+        assert plan_to_data(again) == plan_to_data(plan)
+        assert again.X_OP.IsExactlyEqualTo(plan.X_OP)
+
+
+def test_a_shipped_plan_is_what_the_planner_computes_now():
+    _assert_same_plan(shipped_plans()["sphere_d72"], plan_grasp(objects.get("sphere_d72")))
+
+
+def test_an_object_outside_the_catalog_is_planned_on_the_fly():
+    assert "sphere_d55" not in shipped_plans()
+    assert planned_grasp("sphere_d55").dq < 0.0
+
+
+@pytest.mark.parametrize("text, message", [
+    ("plans: [{object: sphere_d72}]\n", "planned grasp of 'sphere_d72': malformed"),
+    ("plans: 3\n", "plans file"),
+    ("[unclosed\n", "plans file"),
+])
+def test_a_malformed_plans_file_is_refused_naming_it_and_the_command(tmp_path, text, message):
+    path = tmp_path / PLANS_FILE
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as error:
+        load_plans(path)
+    assert str(path) in str(error.value) and "adagrasp plans --out" in str(error.value)
+
+
+def test_plans_command_replans_the_named_objects_and_keeps_the_others(tmp_path, capsys):
+    out = tmp_path / PLANS_FILE
+    out.write_text((diagrams_dir() / PLANS_FILE).read_text())
+    assert cli.main(["plans", "--out", str(out), "--objects", "sphere_d40"]) == 0
+    assert "30 planned grasps" in capsys.readouterr().out
+    written = load_plans(out)
+    assert sorted(written) == sorted(NAMES)
+    _assert_same_plan(written["sphere_d40"], shipped_plans()["sphere_d40"])
+    assert cli.main(["plans", "--out", str(tmp_path), "--objects", "sphere_d40"]) == 2
