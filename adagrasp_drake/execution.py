@@ -6,7 +6,8 @@ one past the wall-clock limit is stopped and stored as ``timeout``, one whose pr
 ``crashed``. The backends only decide where :func:`execute` runs: ``local`` runs ``workers`` of
 them at once from threads of this process; ``dask`` submits them to an existing Dask distributed
 cluster (``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the
-rows back here. Either way only this process writes the store, one transaction per trial.
+rows back here. Either way only this process writes the store, one transaction per trial, and a
+trial process dies with the process that started it (:mod:`adagrasp_drake.trial_worker`).
 """
 
 from __future__ import annotations
@@ -41,23 +42,52 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
     status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
         out = Path(folder) / "answer.json"
-        command = [sys.executable, "-m", "adagrasp_drake.trial_worker", str(out), str(os.getpid())]
-        try:
-            process = subprocess.run(command, input=task, capture_output=True, text=True,
-                                     timeout=time_limit_s)
-        except subprocess.TimeoutExpired:
+        with open(Path(folder) / "stderr.txt", "w+b") as log:
+            process = start_trial(task, out, log)
+            try:
+                code = process.wait(timeout=time_limit_s)
+            except subprocess.TimeoutExpired:
+                code = None
+            finally:  # stopped at its limit, or if this thread is interrupted
+                process.kill()
+                process.wait()
+                _close(process.stdin)
+            log.seek(max(0, log.seek(0, os.SEEK_END) - 4096))
+            stderr = log.read().decode(errors="replace")
+        if code is None:
             status, error = "timeout", f"stopped after the {time_limit_s:g} s wall-clock limit"
-        else:
-            if out.is_file():
-                answer = json.loads(out.read_text())
-                if "result" in answer:
-                    status, result = "done", answer["result"]
-                else:
-                    status, error = "error", answer["error"]
+        elif out.is_file():
+            answer = json.loads(out.read_text())
+            if "result" in answer:
+                status, result = "done", answer["result"]
             else:
-                tail = " ".join(process.stderr.strip().splitlines()[-3:])
-                error = f"the trial process ended with code {process.returncode}: {tail}"
+                status, error = "error", answer["error"]
+        else:
+            tail = " ".join(stderr.strip().splitlines()[-3:])
+            error = f"the trial process ended with code {code}: {tail}"
     return make_row(spec, config_hash, started, time.monotonic() - clock, status, result, error)
+
+
+def start_trial(task: str, out: Path, log) -> subprocess.Popen:
+    """Start the trial process of ``task`` (one line of JSON) answering into ``out``, its stderr
+    into the binary file ``log``. Its stdin stays open: the process lives while this process
+    holds the returned Popen's ``stdin`` (:mod:`adagrasp_drake.trial_worker`), whichever thread
+    started it; close that once the trial has ended."""
+    process = subprocess.Popen([sys.executable, "-m", "adagrasp_drake.trial_worker", str(out)],
+                               stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log)
+    try:
+        process.stdin.write(task.encode() + b"\n")
+        process.stdin.flush()
+    except BrokenPipeError:  # it died before reading its task: its exit code will tell
+        pass
+    return process
+
+
+def _close(stream) -> None:
+    try:
+        stream.close()
+    except BrokenPipeError:  # the unsent rest of a task whose process died
+        pass
 
 
 def make_row(spec: TrialSpec, config_hash: str, started: str, wall_s: float, status: str,

@@ -1,10 +1,16 @@
-"""One campaign trial in a process of its own: ``python -m adagrasp_drake.trial_worker OUT PARENT``.
+"""One campaign trial in a process of its own: ``python -m adagrasp_drake.trial_worker OUT``.
 
-Reads ``{"runner": "module:function", "scenario": {...}}`` (JSON) on stdin, calls the runner on
-the scenario and writes ``{"result": ...}`` to the file ``OUT``, or ``{"error": "..."}`` if it
-raised. A process per trial keeps a crash or a hang from taking the campaign with it: the
-campaign stops it at its time limit. The worker dies with ``PARENT`` (Linux), so killing a
-campaign, even with ``kill -9``, leaves no trial running.
+Reads one line of JSON, ``{"runner": "module:function", "scenario": {...}}``, on stdin, calls the
+runner on the scenario and writes ``{"result": ...}`` to the file ``OUT``, or ``{"error": "..."}``
+if it raised. A process per trial keeps a crash or a hang from taking the campaign with it: the
+campaign stops it at its time limit.
+
+Stdin is the trial's lifeline: the parent keeps its end of the pipe open while the trial runs, and
+a thread here exits the process at once when it reads end-of-file. The kernel closes that end when
+the parent *process* dies, however it dies (even ``kill -9``), so no trial outlives the campaign or
+the Dask worker that started it; a parent *thread* ending closes nothing (Linux's
+``PR_SET_PDEATHSIG``, used before, fired then: trials are started from pool threads). To run one
+by hand, keep its stdin open: ``(cat task.json; sleep infinity) | python -m ... OUT``.
 """
 
 from __future__ import annotations
@@ -12,11 +18,14 @@ from __future__ import annotations
 import importlib
 import json
 import os
-import signal
 import sys
+import threading
 from pathlib import Path
 
 DEFAULT_RUNNER = "adagrasp_drake.trial_worker:run_scenario"
+
+PARENT_GONE = 70
+"""The exit code of a trial whose parent's end of stdin closed (nobody is left to read it)."""
 
 
 def run_scenario(scenario: dict) -> dict:
@@ -39,21 +48,23 @@ def resolve(runner: str):
     return getattr(importlib.import_module(module), name)
 
 
-def _die_with_parent(parent: int) -> None:
-    """Ask Linux to kill this process when its parent dies; exit if it is already gone."""
-    if sys.platform.startswith("linux"):
-        import ctypes
+def _follow_parent() -> None:
+    """Exit this process as soon as stdin reaches end-of-file: the parent process is gone."""
+    def watch() -> None:
+        while os.read(0, 4096):  # the parent writes nothing more: only end-of-file comes
+            pass
+        os._exit(PARENT_GONE)
 
-        PR_SET_PDEATHSIG = 1
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() != parent:
-        os._exit(1)
+    threading.Thread(target=watch, name="lifeline", daemon=True).start()
 
 
 def main(argv: list[str] | None = None) -> int:
-    out, parent = (argv if argv is not None else sys.argv[1:])[:2]
-    _die_with_parent(int(parent))
-    task = json.loads(sys.stdin.read())
+    out = (argv if argv is not None else sys.argv[1:])[0]
+    line = sys.stdin.buffer.readline()
+    if not line.endswith(b"\n"):  # the parent died before it had sent the whole task
+        os._exit(PARENT_GONE)
+    _follow_parent()
+    task = json.loads(line)
     try:
         answer = {"result": resolve(task["runner"])(task["scenario"])}
     except Exception as error:  # the trial's failure is the campaign's record, not a crash

@@ -1,9 +1,18 @@
-"""Trial runners that misbehave, for the campaign tests: the trial worker imports them by name
-(``campaign_runners:explode_on_cuboids``) with this folder on ``PYTHONPATH``."""
+"""Trial runners for the campaign tests, ones that misbehave and a quick stand-in for a real trial:
+the trial worker imports them by name (``campaign_runners:explode_on_cuboids``) with this folder on
+``PYTHONPATH``."""
 
+import json
 import os
+import time
+from pathlib import Path
 
 from adagrasp_drake.trial_worker import run_scenario
+
+MARKERS = "ADAGRASP_TEST_MARKERS"
+"""The folder where :func:`sleep` announces each trial it starts."""
+SLEEP_S = "ADAGRASP_TEST_SLEEP_S"
+"""How long :func:`sleep` sleeps, s (default 2)."""
 
 
 def explode_on_cuboids(scenario: dict) -> dict:
@@ -16,3 +25,24 @@ def explode_on_cuboids(scenario: dict) -> dict:
 def die(scenario: dict) -> dict:
     """End the trial's process at once, as a segfault would, without an answer."""
     os._exit(3)
+
+
+def trial_name(scenario: dict) -> str:
+    """A trial's name in :func:`sleep`'s markers: object, strategy and seed."""
+    return f"{scenario['object']}-{scenario['strategy']}-{scenario['seed']}"
+
+
+def sleep(scenario: dict) -> dict:
+    """Write ``$ADAGRASP_TEST_MARKERS/NAME.PID.json`` (the trial's name, its process and that
+    process's parent) as the trial starts, sleep ``$ADAGRASP_TEST_SLEEP_S``, and return a made-up
+    successful result."""
+    folder = os.environ.get(MARKERS)
+    if folder:
+        marker = Path(folder) / f"{trial_name(scenario)}.{os.getpid()}.json"
+        partial = marker.with_suffix(".part")
+        partial.write_text(json.dumps({"trial": trial_name(scenario), "pid": os.getpid(),
+                                       "parent": os.getppid()}))
+        partial.rename(marker)  # whole or not at all for a reader
+    time.sleep(float(os.environ.get(SLEEP_S, "2")))
+    return {"object": scenario["object"], "strategy": scenario["strategy"], "success": True,
+            "failure_reason": None, "sim_time_s": 0.0}
