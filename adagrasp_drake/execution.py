@@ -6,8 +6,10 @@ one past the wall-clock limit is stopped and stored as ``timeout``, one whose pr
 ``crashed``. The backends only decide where :func:`execute` runs: ``local`` runs ``workers`` of
 them at once from threads of this process; ``dask`` submits them to an existing Dask distributed
 cluster (``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the
-rows back here. Either way only this process writes the store, one transaction per trial, and a
-trial process dies with the process that started it (:mod:`adagrasp_drake.trial_worker`).
+rows back here; the scheduler runs a trial whose worker died again on another worker, and only
+when it gives up (``KilledWorker``) is the trial stored as ``crashed``. Either way only this
+process writes the store, one transaction per trial, and a trial process dies with the process
+that started it (:mod:`adagrasp_drake.trial_worker`).
 """
 
 from __future__ import annotations
@@ -206,12 +208,35 @@ class DaskCluster:
         for future in dask_completed(futures):
             try:
                 yield future.result()
-            except Exception as error:  # the worker itself died: the trial crashed
+            except Exception as error:  # not a row: the Dask side failed it
                 yield make_row(futures[future], digest, _now(), 0.0, "crashed", None,
-                               f"{type(error).__name__}: {' '.join(str(error).split())}")
+                               lost_trial_message(error))
 
     def close(self) -> None:
         self.client.close()
+
+
+RETRY_HINT = ("run `adagrasp campaign CONFIG --store STORE --backend dask --scheduler ... "
+              "--retry-unfinished` to run it again")
+
+
+def lost_trial_message(error: BaseException) -> str:
+    """The stored error of a trial Dask gave up on: what happened and what to do.
+
+    The scheduler runs a task whose worker died on another worker, up to its
+    ``distributed.scheduler.allowed-failures`` times (3 by default); past that it fails the task
+    with ``KilledWorker``. Any other exception (a worker without this package, the client losing
+    the scheduler) also leaves the trial unrun."""
+    from dask.distributed import KilledWorker
+
+    if isinstance(error, KilledWorker):
+        deaths = error.allowed_failures + 1
+        return (f"KilledWorker: Dask gave up after this trial's worker died "
+                f"{'once' if deaths == 1 else f'{deaths} times'} (killed, out of memory or its "
+                f"machine lost; the scheduler's distributed.scheduler.allowed-failures is "
+                f"{error.allowed_failures}); {RETRY_HINT}")
+    return (f"{type(error).__name__}: {' '.join(str(error).split())} (the Dask cluster did not "
+            f"run this trial); {RETRY_HINT}")
 
 
 def open_backend(backend: str, workers: int | None, scheduler: str | None):
