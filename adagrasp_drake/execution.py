@@ -6,7 +6,10 @@ one past the wall-clock limit is stopped and stored as ``timeout``, one whose pr
 ``crashed``. The backends only decide where :func:`execute` runs: ``local`` runs ``workers`` of
 them at once from threads of this process; ``dask`` submits them to an existing Dask distributed
 cluster (``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the
-rows back here. Either way only this process writes the store, one transaction per trial.
+rows back here; the scheduler runs a trial whose worker died again on another worker, and only
+when it gives up (``KilledWorker``) is the trial stored as ``crashed``. Either way only this
+process writes the store, one transaction per trial, and a trial process dies with the process
+that started it (:mod:`adagrasp_drake.trial_worker`).
 """
 
 from __future__ import annotations
@@ -38,23 +41,52 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
     status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
         out = Path(folder) / "answer.json"
-        command = [sys.executable, "-m", "adagrasp_drake.trial_worker", str(out), str(os.getpid())]
-        try:
-            process = subprocess.run(command, input=task, capture_output=True, text=True,
-                                     timeout=time_limit_s)
-        except subprocess.TimeoutExpired:
+        with open(Path(folder) / "stderr.txt", "w+b") as log:
+            process = start_trial(task, out, log)
+            try:
+                code = process.wait(timeout=time_limit_s)
+            except subprocess.TimeoutExpired:
+                code = None
+            finally:  # stopped at its limit, or if this thread is interrupted
+                process.kill()
+                process.wait()
+                _close(process.stdin)
+            log.seek(max(0, log.seek(0, os.SEEK_END) - 4096))
+            stderr = log.read().decode(errors="replace")
+        if code is None:
             status, error = "timeout", f"stopped after the {time_limit_s:g} s wall-clock limit"
-        else:
-            if out.is_file():
-                answer = json.loads(out.read_text())
-                if "result" in answer:
-                    status, result = "done", answer["result"]
-                else:
-                    status, error = "error", answer["error"]
+        elif out.is_file():
+            answer = json.loads(out.read_text())
+            if "result" in answer:
+                status, result = "done", answer["result"]
             else:
-                tail = " ".join(process.stderr.strip().splitlines()[-3:])
-                error = f"the trial process ended with code {process.returncode}: {tail}"
+                status, error = "error", answer["error"]
+        else:
+            tail = " ".join(stderr.strip().splitlines()[-3:])
+            error = f"the trial process ended with code {code}: {tail}"
     return make_row(spec, config_hash, started, time.monotonic() - clock, status, result, error)
+
+
+def start_trial(task: str, out: Path, log) -> subprocess.Popen:
+    """Start the trial process of ``task`` (one line of JSON) answering into ``out``, its stderr
+    into the binary file ``log``. Its stdin stays open: the process lives while this process
+    holds the returned Popen's ``stdin`` (:mod:`adagrasp_drake.trial_worker`), whichever thread
+    started it; close that once the trial has ended."""
+    process = subprocess.Popen([sys.executable, "-m", "adagrasp_drake.trial_worker", str(out)],
+                               stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=log)
+    try:
+        process.stdin.write(task.encode() + b"\n")
+        process.stdin.flush()
+    except BrokenPipeError:  # it died before reading its task: its exit code will tell
+        pass
+    return process
+
+
+def _close(stream) -> None:
+    try:
+        stream.close()
+    except BrokenPipeError:  # the unsent rest of a task whose process died
+        pass
 
 
 def make_row(spec: TrialSpec, config_hash: str, started: str, wall_s: float, status: str,
@@ -192,12 +224,35 @@ class DaskCluster:
         for future in dask_completed(futures):
             try:
                 yield future.result()
-            except Exception as error:  # the worker itself died: the trial crashed
+            except Exception as error:  # not a row: the Dask side failed it
                 yield make_row(futures[future], digest, utc_now(), 0.0, "crashed", None,
-                               f"{type(error).__name__}: {' '.join(str(error).split())}")
+                               lost_trial_message(error))
 
     def close(self) -> None:
         self.client.close()
+
+
+RETRY_HINT = ("run `adagrasp campaign CONFIG --store STORE --backend dask --scheduler ... "
+              "--retry-unfinished` to run it again")
+
+
+def lost_trial_message(error: BaseException) -> str:
+    """The stored error of a trial Dask gave up on: what happened and what to do.
+
+    The scheduler runs a task whose worker died on another worker, up to its
+    ``distributed.scheduler.allowed-failures`` times (3 by default); past that it fails the task
+    with ``KilledWorker``. Any other exception (a worker without this package, the client losing
+    the scheduler) also leaves the trial unrun."""
+    from dask.distributed import KilledWorker
+
+    if isinstance(error, KilledWorker):
+        deaths = error.allowed_failures + 1
+        return (f"KilledWorker: Dask gave up after this trial's worker died "
+                f"{'once' if deaths == 1 else f'{deaths} times'} (killed, out of memory or its "
+                f"machine lost; the scheduler's distributed.scheduler.allowed-failures is "
+                f"{error.allowed_failures}); {RETRY_HINT}")
+    return (f"{type(error).__name__}: {' '.join(str(error).split())} (the Dask cluster did not "
+            f"run this trial); {RETRY_HINT}")
 
 
 def open_backend(backend: str, workers: int | None, scheduler: str | None):
