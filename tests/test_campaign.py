@@ -33,27 +33,10 @@ from adagrasp_drake.execution import execute, run_campaign
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.report import csv_text, markdown, summarize, write_report
 from adagrasp_drake.store import ResultsStore, StoreMismatch
+from campaigns import write_campaign as _write
 
 TESTS = Path(__file__).resolve().parent
-TINY = """\
-objects: [sphere_d72, cuboid_50x50x100]
-strategies: [force_coordination, adaptive]
-trials_per_cell: 1
-seed: 11
-ranges:
-  - {name: small, shift_min_mm: 0, shift_max_mm: 4, angle_max_deg: 3}
-trial_time_limit_s: 600
-scenario:
-  controller: {approach_speed_mm_s: 10.0}
-  sequence: {hold_s: 0.2, shake_mm: 5.0, lift_mm: 40.0}
-"""
 TIMING = ("wall_time_s", "real_time_factor")
-
-
-def _write(folder: Path, text: str = TINY, name: str = "tiny.yaml") -> Path:
-    path = folder / name
-    path.write_text(text)
-    return path
 
 
 def _results(store: Path) -> dict:

@@ -15,16 +15,9 @@ from adagrasp_drake.execution import make_row, run_campaign
 from adagrasp_drake.manifest import run_manifest
 from adagrasp_drake.report import markdown, summarize
 from adagrasp_drake.store import ResultsStore, StoreMismatch
+from campaigns import write_campaign
 
 TESTS = Path(__file__).resolve().parent
-TINY = """\
-objects: [sphere_d72, cuboid_50x50x100]
-strategies: [force_coordination, adaptive]
-trials_per_cell: 1
-seed: 11
-ranges:
-  - {name: small, shift_min_mm: 0, shift_max_mm: 4, angle_max_deg: 3}
-"""
 IDENTITY = {"campaign": "c", "rules": "r1", "plans": "p", "models": "m", "package": "0.1.0",
             "digest": "d1"}
 
@@ -37,9 +30,8 @@ def _row(spec, status="done", success=True, reason=None):
 
 
 def _specs(tmp_path):
-    path = tmp_path / "tiny.yaml"
-    path.write_text(TINY)
-    return load_campaign(path), plan_trials(load_campaign(path))
+    config = load_campaign(write_campaign(tmp_path))
+    return config, plan_trials(config)
 
 
 def test_a_row_keeps_its_trials_whole_scenario(tmp_path):
