@@ -11,7 +11,7 @@ contact ``E``, push direction ``d`` (unit, the inward surface normal at ``E``). 
 tracks the fingertip centre, which touches a surface with normal ``-d`` at the point of its rounded
 tip facing ``d``, so the tracked line is the command's shifted by ``-FINGERTIP_RADIUS d``.
 
-Control laws (DESIGN.md section 2), per controller period ``h``:
+Control laws (docs/method.md, section 2), per controller period ``h``:
 
 * reach (``s = 0``): a reference ``x_d`` moves at ``speed`` along the path (the current point, then
   ``I``, then on through ``E`` for ``overtravel``); position-based impedance (admittance)

@@ -7,7 +7,7 @@ Q-distance ``dQ`` is positive outside ``W`` (how far the origin is from ``W`` in
 and negative inside (minus the largest ``t`` with ``t Q`` inside ``W``), so ``dQ < 0`` means force
 closure and more negative is better. ``Q`` is the unit ball (then ``-dQ`` is the Ferrari-Canny
 epsilon), the unit cube or the unit cross-polytope. The cone edges, the torque scale and the
-degenerate rule follow ``DESIGN.md`` section 2 (our reconstruction of the paper's definitions).
+degenerate rule follow ``docs/method.md`` section 5 (our reconstruction of the paper's definitions).
 
 How it is computed (:func:`q_distance`):
 

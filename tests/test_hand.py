@@ -1,4 +1,4 @@
-"""The hand model: generated from hand.py, with the structure and numbers DESIGN.md asks for."""
+"""The hand model: generated from hand.py, with the structure and numbers of models/hand/README.md."""
 
 import math
 
