@@ -161,6 +161,25 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     writes the Meshcat replay there (a Meshcat on localhost is started if none is given).
     Raises ValueError for an invalid scenario.
     """
+    finished = simulate_trial(scenario, meshcat=meshcat, html=html, realtime=realtime)
+    return finished.result, finished.log
+
+
+@dataclass
+class FinishedTrial:
+    """A simulated trial: its judged result, its log and the diagram that ran it (whose plant
+    gives the kinematics of the logged states, e.g. for :mod:`adagrasp_drake.golden`)."""
+
+    result: TrialResult
+    log: TrialLog
+    grasp: GraspDiagram
+
+
+def simulate_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = None,
+                   realtime: bool = False, until: float | None = None) -> FinishedTrial:
+    """:func:`run_trial`, keeping the diagram. ``until`` (s) stops the simulation there if the
+    supervisor is not done by then: a prefix of the trial (for a short check of its first
+    phases), judged as failed with ``unfinished``."""
     if html is not None and meshcat is None:
         from adagrasp_drake.visualization import start_meshcat
 
@@ -198,7 +217,11 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
         failure = start_overlap(grasp, context)
         if failure is None:
             simulator.set_monitor(monitor)  # after Initialize: the start is checked just above
-            simulator.AdvanceTo(time_limit(scenario))
+            early = until is not None and until < time_limit(scenario)
+            simulator.AdvanceTo(until if early else time_limit(scenario))
+            if early and not grasp.supervisor.memory(supervisor_context).done:
+                failure = f"stopped at t = {context.get_time():.3f} s, before the end"
+                reason = "unfinished"
         else:
             reason = "start_overlap"
     except RuntimeError as error:  # a contact solver failure, or the monitor's health check
@@ -209,7 +232,8 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
     log = _collect_log(grasp, context)
     if failure is not None:
         log = _finite_rows(log)
-    return judge(grasp, context, log, wall, failure=failure, failure_reason=reason), log
+    result = judge(grasp, context, log, wall, failure=failure, failure_reason=reason)
+    return FinishedTrial(result, log, grasp)
 
 
 def _finite_rows(log: TrialLog) -> TrialLog:
