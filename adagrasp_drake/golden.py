@@ -57,12 +57,12 @@ UNITS = {"object_position": "m", "object_rotation": "rad", "tip_position": "m",
          "normal_force": "N", "state_function": "", "phase_time": "s", "switch_time": "s"}
 
 TOLERANCES = {
-    "object_position": 1e-3,
-    "object_rotation": 0.02,
-    "tip_position": 1e-3,
-    "normal_force": 0.2,
-    "phase_time": 0.1,
-    "switch_time": 0.1,
+    "object_position": 1e-4,
+    "object_rotation": 3e-3,
+    "tip_position": 5e-5,
+    "normal_force": 0.03,
+    "phase_time": 0.025,
+    "switch_time": 0.025,
 }
 """Largest accepted difference per signal: the object's position and each fingertip's (m, the
 distance), the object's orientation (rad, the angle between the two), each normal force (N),
@@ -248,6 +248,7 @@ class Divergence:
     golden: object
     new: object
     tolerance: float | None = None
+    note: str = ""
 
     def __str__(self) -> str:
         who = f" of the {self.finger} finger" if self.finger else ""
@@ -257,7 +258,7 @@ class Divergence:
                 f"{_fmt(self.new)}")
         if self.tolerance is not None:
             text += f", beyond the tolerance {self.tolerance:g} {unit}".rstrip()
-        return text
+        return text + (f" ({self.note})" if self.note else "")
 
 
 def _fmt(value) -> str:
@@ -366,24 +367,32 @@ def _switch_divergence(golden: Trace, new: Trace, i: int, end: float, tolerance:
     g = [(t, v) for t, v in golden.switches[i] if t <= end]
     n = [(_aligned_time(golden, new, t, aligned), v) for t, v in new.switches[i] if t <= end]
 
-    def at(time, golden_value, new_value, tol=None, signal="state_function"):
+    def at(time, golden_value, new_value, note, tol=None, signal="state_function"):
         j = _phase_at(golden, time)
         return Divergence(signal, finger, golden.phases[j][0], j, float(time), golden_value,
-                          new_value, tol)
+                          new_value, tol, note)
+
+    def switch(which, k):
+        if k >= len(which):
+            return "none"
+        return f"to {which[k][1]} at {which[k][0]:.3f} s"
 
     for k in range(min(len(g), len(n))):
         (tg, vg), (tn, vn) = g[k], n[k]
+        note = f"switch {k}: golden {switch(g, k)}, new {switch(n, k)} (new time aligned)"
         if vg != vn:
-            return at(min(tg, tn), vg, vn)
+            return at(min(tg, tn), vg, vn, note)
         if k > 0 and abs(tn - tg) > tolerance:
-            return at(min(tg, tn), tg, tn, tolerance, "switch_time")
+            return at(min(tg, tn), tg, tn, note, tolerance, "switch_time")
     if len(g) != len(n):
+        k = min(len(g), len(n))
         longer = g if len(g) > len(n) else n
-        t_extra, v_extra = longer[min(len(g), len(n))]
+        t_extra, v_extra = longer[k]
         if t_extra <= end - tolerance:  # not one the other trace may make just past its end
             last = (g if longer is n else n)[-1][1]
+            note = f"switch {k}: golden {switch(g, k)}, new {switch(n, k)} (new time aligned)"
             return at(t_extra, v_extra if longer is g else last,
-                      v_extra if longer is n else last)
+                      v_extra if longer is n else last, note)
     return None
 
 
@@ -471,6 +480,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scale", nargs="+", metavar="FIELD=FACTOR",
                         help="with --check: multiply scenario fields (a mutation)")
     parser.add_argument("--json", metavar="FILE", help="with --check: write the figures here")
+    parser.add_argument("--save", metavar="DIR", help="with --check: write the new traces here")
     args = parser.parse_args(argv)
     trials = [tuple(item.split("/")) for item in args.only] if args.only else list(TRIALS)
     scale = _parse_scale(args.scale)
@@ -486,6 +496,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{path}: {len(trace.t)} samples, {len(trace.phases)} phases, "
                   f"{path.stat().st_size / 1000:.1f} kB, success {result.success}")
             continue
+        if args.save:
+            Path(args.save).mkdir(parents=True, exist_ok=True)
+            save(trace, Path(args.save) / file_name(experiment, strategy))
         largest = largest_differences(golden, trace)
         divergence = compare(golden, trace)
         code |= divergence is not None

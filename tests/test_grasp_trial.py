@@ -1,81 +1,48 @@
-"""The adaptive grasp end to end: the paper's four experiments, their baselines, zero error.
+"""The adaptive grasp end to end: the paper's four experiments and their baselines, each also
+against its golden trajectory (``tests/golden/``). The zero-error trials are in
+tests/test_grasp_zero_error.py (the two files run in parallel).
 
 Each trial is simulated once (module-scoped fixtures) and shared by the tests that judge it.
 """
 
-import contextlib
-import io
 import json
 import math
 from pathlib import Path
 
 import pytest
+from grasp_trials import BASELINE, EXPERIMENTS, golden_trial
 
-from adagrasp_drake import objects
-from adagrasp_drake.cli import main
+from adagrasp_drake import golden, objects
 from adagrasp_drake.compensation import decide, rule_for
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.pose import PoseError
-from adagrasp_drake.scenario import load_scenario
-from adagrasp_drake.trial import run_trial
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
 
-EXPERIMENTS = ("sphere_finger", "sphere_arm", "cylinder", "block")
-"""``diagrams/grasp_{name}.yaml``."""
-BASELINE = {"sphere_finger": "force_coordination", "sphere_arm": "force_coordination",
-            "cylinder": "impedance", "block": "impedance"}
-"""The baseline the paper compares each experiment with."""
 SHIFT_LIMIT_MM = {"sphere_finger": 3.0, "sphere_arm": 3.0, "cylinder": 1.0, "block": 1.0}
-
-
-NOISY = {"location_sigma_mm": 0.5, "force_sigma_n": 0.01}
-"""Tactile noise of the adaptive zero-error trial, so that its repetition exercises the seeding."""
-
-
-def _trial(name: str, strategy: str, *, tactile=None, **pose_error):
-    scenario = load_scenario(diagrams_dir() / f"grasp_{name}.yaml")
-    scenario.strategy = strategy
-    for field, value in pose_error.items():
-        setattr(scenario.pose_error, field, value)
-    for field, value in (tactile or {}).items():
-        setattr(scenario.tactile, field, value)
-    result, _ = run_trial(scenario)
-    return result.to_json()
-
-
-def _zero_error_trial(strategy: str):
-    return _trial("sphere_finger", strategy, tactile=NOISY if strategy == "adaptive" else None,
-                  dx_mm=0.0, dy_mm=0.0)
+GOLDEN_DIR = Path(__file__).parent / "golden"
 
 
 @pytest.fixture(scope="module")
-def adaptive():
-    return {name: _trial(name, "adaptive") for name in EXPERIMENTS}
+def adaptive_trials():
+    """name -> (JSON result, golden-comparable trace) of the adaptive trial."""
+    return {name: golden_trial(name, "adaptive") for name in EXPERIMENTS}
 
 
 @pytest.fixture(scope="module")
-def baseline():
-    return {name: _trial(name, BASELINE[name]) for name in ("sphere_finger", "cylinder", "block")}
+def baseline_trials():
+    """name -> (JSON result, trace) of the experiment's baseline trial."""
+    return {name: golden_trial(name, BASELINE[name]) for name in EXPERIMENTS}
 
 
 @pytest.fixture(scope="module")
-def zero_error(tmp_path_factory):
-    """Each strategy at zero error (the adaptive one with tactile noise); the impedance one
-    through the command line, with its JSON, figure and replay."""
-    results = {strategy: _zero_error_trial(strategy)
-               for strategy in ("force_coordination", "adaptive")}
-    folder = tmp_path_factory.mktemp("cli")
-    out = {"plot": folder / "trial.png", "html": folder / "trial.html"}
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer):
-        code = main(["grasp", str(diagrams_dir() / "grasp_sphere_finger.yaml"), "--strategy",
-                     "impedance", "--dx-mm", "0", "--dy-mm", "0", "--json",
-                     "--plot", str(out["plot"]), "--html", str(out["html"])])
-    assert code == 0
-    results["impedance"] = json.loads(buffer.getvalue())
-    results["files"] = out
-    return results
+def adaptive(adaptive_trials):
+    return {name: result for name, (result, _) in adaptive_trials.items()}
+
+
+@pytest.fixture(scope="module")
+def baseline(baseline_trials):
+    return {name: result for name, (result, _) in baseline_trials.items()}
 
 
 @pytest.mark.parametrize("name", EXPERIMENTS)
@@ -134,7 +101,7 @@ def test_impedance_pushes_the_object_further_than_force_coordination(adaptive, b
             > adaptive[name]["pregrasp_object_shift_mm"])
 
 
-@pytest.mark.parametrize("name", ("sphere_finger", "cylinder", "block"))
+@pytest.mark.parametrize("name", EXPERIMENTS)
 def test_a_failed_baseline_names_its_failure(baseline, name):
     result = baseline[name]
     if not result["success"]:
@@ -142,12 +109,6 @@ def test_a_failed_baseline_names_its_failure(baseline, name):
                                             "palm_contact", "no_contact", "no_grasp")
     assert result["estimated_error"] is None
     assert result["compensation"] == "none"
-
-
-@pytest.mark.parametrize("strategy", ("impedance", "force_coordination", "adaptive"))
-def test_every_strategy_succeeds_at_zero_error(zero_error, strategy):
-    result = zero_error[strategy]
-    assert result["success"], (result["failure_reason"], result["notes"])
 
 
 def test_the_result_is_plain_json_with_every_field(adaptive):
@@ -171,22 +132,19 @@ def test_the_committed_diagram_graph_matches_the_code():
     assert graph_text() == committed, "run `adagrasp diagram` and commit diagrams/grasp_diagram.dot"
 
 
-def test_the_command_line_writes_the_figure_and_the_replay(zero_error):
-    plot, html = zero_error["files"]["plot"], zero_error["files"]["html"]
-    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    text = html.read_text()
-    assert "<html" in text.lower() and len(text) > 100_000
+def test_the_golden_trials_are_the_experiments_and_their_two_strategies():
+    assert set(golden.TRIALS) == ({(name, "adaptive") for name in EXPERIMENTS}
+                                  | {(name, BASELINE[name]) for name in EXPERIMENTS})
 
 
-@pytest.mark.parametrize("strategy", ("impedance", "force_coordination", "adaptive"))
-def test_the_same_scenario_and_seed_give_the_same_result(zero_error, strategy):
-    """A fresh run against the fixture's (the impedance one ran through the command line with a
-    replay recording, the adaptive one with tactile noise)."""
-    again = _zero_error_trial(strategy)
-    first = dict(zero_error[strategy])
-    for volatile in ("wall_time_s", "real_time_factor"):
-        first.pop(volatile)
-        again.pop(volatile)
-    # exact: the same scenario and seed through the same code in one process (the CLI's JSON
-    # parses back to the same floats)
-    assert again == first
+@pytest.mark.parametrize("name, strategy", golden.TRIALS)
+def test_the_trial_follows_its_golden_trajectory(request, name, strategy):
+    """Object pose, fingertip positions and forces and state functions, phase by phase, within
+    golden.TOLERANCES of the committed trace (README, "Golden trajectories")."""
+    trials = request.getfixturevalue("adaptive_trials" if strategy == "adaptive"
+                                     else "baseline_trials")
+    path = GOLDEN_DIR / golden.file_name(name, strategy)
+    divergence = golden.compare(golden.load(path), trials[name][1])
+    assert divergence is None, (
+        f"{path.name}: {divergence}. Regenerate (`{golden.REGENERATE}`) only for an intended "
+        f"change of physics, controller, strategy or model, and say so in the commit")
