@@ -20,8 +20,22 @@ The golden files of the paper's four experiments, both strategies each, are ``te
 change of physics, controller, strategy or model: see the README, "Golden trajectories"), and
 ``--check tests/golden`` re-runs them and prints the largest difference per signal.
 
-Tolerances, against the largest differences measured over the 8 trials (README):
-see :data:`TOLERANCES`.
+Each tolerance (:data:`TOLERANCES`) lies between what another CPU's rounding or a Drake patch
+does and what a 10 % change of the physics does, measured over the 8 trials (README, "Golden
+trajectories", with the commands): largest difference with NumPy and OpenBLAS on narrower SIMD
+paths / with Drake 1.51.0 instead of 1.51.1 / with friction x0.9 (the smallest per trial):
+
+* object position: 0.014 mm / none / 0.014-25 mm, tolerance 0.1 mm;
+* object orientation: 0.46 mrad / none / 5.7-228 mrad, tolerance 3 mrad;
+* fingertip position: 0.0058 mm / none / 0.049-4 mm, tolerance 0.05 mm;
+* fingertip normal force: 0.0054 N / none / 0.044-9.9 N, tolerance 0.03 N;
+* phase start and state-function switch: 0 / 0 / up to 2.5 s, tolerance 25 ms.
+
+("none": below the files' float32 resolution.) Finger stiffness x1.1 is seen in the 4 trials
+where it acts (both ``sphere_arm`` ones, ``cylinder`` and ``block`` under ``impedance``: 0.1 to
+9.9 N); under force coordination the stiffness acts only in a touch's admittance response and
+elsewhere moves nothing by more than 0.03 N and 2 µm, which no tolerance that passes another
+CPU can tell apart.
 """
 
 from __future__ import annotations
@@ -66,7 +80,8 @@ TOLERANCES = {
 }
 """Largest accepted difference per signal: the object's position and each fingertip's (m, the
 distance), the object's orientation (rad, the angle between the two), each normal force (N),
-a phase's start and a state-function switch (s, after aligning on the phase)."""
+a phase's start and a state-function switch (s, after aligning on the phase). Calibrated: see
+the module docstring."""
 
 
 @dataclass
@@ -165,8 +180,8 @@ def make_trace(log, phases, plant, arm, hand_instance, meta: dict | None = None)
         changes = np.flatnonzero(np.diff(states[:, i])) + 1
         switches.append([(float(log.t[0]), int(states[0, i]))]
                         + [(float(log.t[k]), int(states[k, i])) for k in changes])
-    signals = {"object_position": q_object[:, 4:7], "object_rotation": rotation_vector(q_object[:, :4]),
-               "tip_position": tips, "normal_force": log["normal_force"][rows],
+    signals = {"object_position": q_object[:, 4:7],
+               "object_rotation": rotation_vector(q_object[:, :4]), "tip_position": tips, "normal_force": log["normal_force"][rows],
                "state_function": states[rows]}
     return Trace(table, t, owner, signals, switches, dict(meta or {}))
 
@@ -284,11 +299,11 @@ def _errors(golden: Trace, new: Trace, rows_g, rows_n) -> dict[str, np.ndarray]:
 
 
 def _value(trace: Trace, signal: str, row: int, finger: int | None):
-    if signal == "object_rotation":
-        return trace.signals[signal][row].copy()
+    """One sample of ``signal`` (of ``finger``, for the per-finger signals)."""
     value = trace.signals[signal][row]
-    return value[finger].copy() if signal == "tip_position" else (
-        float(value[finger]) if finger is not None else value.copy())
+    if finger is None:
+        return value.copy()
+    return value[finger].copy() if value.ndim == 2 else float(value[finger])
 
 
 def _phase_at(trace: Trace, time: float) -> int:
