@@ -453,9 +453,13 @@ def scenario_for(experiment: str, strategy: str, scale: dict[str, float] | None 
     scenario = load_scenario(diagrams_dir() / f"grasp_{experiment}.yaml")
     scenario.strategy = strategy
     for dotted, factor in (scale or {}).items():
-        section, name = dotted.split(".")
-        owner = getattr(scenario, section)
-        setattr(owner, name, type(getattr(owner, name))(getattr(owner, name) * factor))
+        section, _, name = dotted.partition(".")
+        owner = getattr(scenario, section, None)
+        value = getattr(owner, name, None) if owner is not None else None
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise ValueError(f"scale: {dotted!r} is not a numeric scenario field "
+                             f"(e.g. controller.stiffness_n_m)")
+        setattr(owner, name, type(value)(value * factor))
     return scenario.validate()
 
 
@@ -476,10 +480,14 @@ def run(experiment: str, strategy: str, *, scale=None, until: float | None = Non
 
 
 def _parse_scale(items) -> dict[str, float]:
+    """``["controller.stiffness_n_m=1.1", ...]`` -> ``{"controller.stiffness_n_m": 1.1}``."""
     out = {}
     for item in items or ():
         name, _, factor = item.partition("=")
-        out[name] = float(factor)
+        try:
+            out[name] = float(factor)
+        except ValueError:
+            raise ValueError(f"--scale {item!r}: expected FIELD=FACTOR") from None
     return out
 
 

@@ -295,3 +295,17 @@ def test_the_golden_files_are_small_together():
     total = sum(GOLDEN_DIR.joinpath(golden.file_name(*trial)).stat().st_size
                 for trial in golden.TRIALS)
     assert total < 500_000
+
+
+def test_a_mutation_scales_the_scenario_fields_it_names():
+    plain = golden.scenario_for("cylinder", "impedance")
+    mutated = golden.scenario_for("cylinder", "impedance", golden._parse_scale(
+        ["controller.stiffness_n_m=1.1", "faults.friction_scale=0.9"]))
+    assert mutated.strategy == "impedance" and mutated.object == "cylinder_d40_h200"
+    assert mutated.controller.stiffness_n_m == pytest.approx(
+        1.1 * plain.controller.stiffness_n_m, rel=1e-12)
+    assert mutated.faults.friction_scale == pytest.approx(0.9, rel=1e-12)
+    with pytest.raises(ValueError, match="controller.stifness"):
+        golden.scenario_for("cylinder", "impedance", {"controller.stifness": 1.1})
+    with pytest.raises(ValueError, match="FIELD=FACTOR"):
+        golden._parse_scale(["controller.stiffness_n_m"])
