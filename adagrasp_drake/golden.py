@@ -33,9 +33,10 @@ paths / with Drake 1.51.0 instead of 1.51.1 / with friction x0.9 (the smallest p
 
 ("none": below the files' float32 resolution.) Finger stiffness x1.1 is seen in the 4 trials
 where it acts (both ``sphere_arm`` ones, ``cylinder`` and ``block`` under ``impedance``: 0.1 to
-9.9 N); under force coordination the stiffness acts only in a touch's admittance response and
-elsewhere moves nothing by more than 0.03 N and 2 µm, which no tolerance that passes another
-CPU can tell apart.
+9.9 N); under force coordination the stiffness acts only in a touch's admittance response, and
+in the 4 other trials it moves nothing by more than 0.028 N and 2 µm: at most 5 times what
+rounding does in the ``sphere_arm`` trials, too close for a tolerance with a margin on both
+sides, so those 4 do not see it.
 """
 
 from __future__ import annotations
@@ -181,8 +182,8 @@ def make_trace(log, phases, plant, arm, hand_instance, meta: dict | None = None)
         switches.append([(float(log.t[0]), int(states[0, i]))]
                         + [(float(log.t[k]), int(states[k, i])) for k in changes])
     signals = {"object_position": q_object[:, 4:7],
-               "object_rotation": rotation_vector(q_object[:, :4]), "tip_position": tips, "normal_force": log["normal_force"][rows],
-               "state_function": states[rows]}
+               "object_rotation": rotation_vector(q_object[:, :4]), "tip_position": tips,
+               "normal_force": log["normal_force"][rows], "state_function": states[rows]}
     return Trace(table, t, owner, signals, switches, dict(meta or {}))
 
 
@@ -337,7 +338,7 @@ def _divergences(golden: Trace, new: Trace, tol: dict, prefix: bool) -> list[Div
                     j, float(golden.t[rows_g[k]]), _value(golden, signal, rows_g[k], finger),
                     _value(new, signal, rows_n[k], finger), tol[signal]))
     end = min(golden.end, new.end)
-    for i, finger in enumerate(hand.FINGERS):
+    for i in range(len(hand.FINGERS)):
         divergence = _switch_divergence(golden, new, i, end, tol["switch_time"], aligned)
         if divergence is not None:
             found.append(divergence)
