@@ -506,13 +506,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="FILE", help="with --check: write the figures here")
     parser.add_argument("--save", metavar="DIR", help="with --check: write the new traces here")
     args = parser.parse_args(argv)
+    try:
+        return _main(args)
+    except ValueError as error:  # a missing or malformed golden file, a bad --only or --scale
+        print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _main(args) -> int:
     trials = [tuple(item.split("/")) for item in args.only] if args.only else list(TRIALS)
+    unknown = [("/".join(trial)) for trial in trials if trial not in TRIALS]
+    if unknown:
+        raise ValueError(f"--only {' '.join(unknown)}: not a golden trial (one of "
+                         f"{', '.join('/'.join(t) for t in TRIALS)})")
     scale = _parse_scale(args.scale)
     figures, code = {}, 0
     for experiment, strategy in trials:
         folder = Path(args.write or args.check)
         path = folder / file_name(experiment, strategy)
-        golden = None if args.write else load(path)
+        reference = None if args.write else load(path)
         result, trace = run(experiment, strategy, scale=scale if args.check else None)
         if args.write:
             folder.mkdir(parents=True, exist_ok=True)
@@ -523,8 +535,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.save:
             Path(args.save).mkdir(parents=True, exist_ok=True)
             save(trace, Path(args.save) / file_name(experiment, strategy))
-        largest = largest_differences(golden, trace)
-        divergence = compare(golden, trace)
+        largest = largest_differences(reference, trace)
+        divergence = compare(reference, trace)
         code |= divergence is not None
         figures[f"{experiment}/{strategy}"] = {
             "largest": largest, "divergence": None if divergence is None else str(divergence)}

@@ -309,3 +309,12 @@ def test_a_mutation_scales_the_scenario_fields_it_names():
         golden.scenario_for("cylinder", "impedance", {"controller.stifness": 1.1})
     with pytest.raises(ValueError, match="FIELD=FACTOR"):
         golden._parse_scale(["controller.stiffness_n_m"])
+
+
+def test_the_command_names_a_missing_golden_file_or_an_unknown_trial(tmp_path, capsys):
+    assert golden.main(["--check", str(tmp_path), "--only", "block/adaptive"]) == 2
+    error = capsys.readouterr().err
+    assert str(tmp_path / "block-adaptive.npz") in error and golden.REGENERATE in error
+    assert golden.main(["--write", str(tmp_path), "--only", "block/force_coordination"]) == 2
+    assert "not a golden trial" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # nothing simulated, nothing written
