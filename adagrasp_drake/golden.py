@@ -376,12 +376,26 @@ def _aligned_time(golden: Trace, new: Trace, time: float, aligned: int) -> float
     return time - new.phases[j][1] + golden.phases[j][1] if j >= 0 else time
 
 
+def steady_switches(switches: list[tuple[float, int]], hold: float) -> list[tuple[float, int]]:
+    """A finger's state-function switches without the values it held for less than ``hold``
+    (s): a touch lost for one sample and found again, as a sphere rolling under the thumb makes
+    every 0.16 s in the ``sphere_arm`` trials. Which of those blips happen hangs on the last bits
+    of the contact force near its threshold, so they are not compared; a value held longer is."""
+    kept: list[tuple[float, int]] = []
+    for k, (t, v) in enumerate(switches):
+        until = switches[k + 1][0] if k + 1 < len(switches) else math.inf
+        if until - t >= hold and (not kept or kept[-1][1] != v):
+            kept.append((t, v))
+    return kept
+
+
 def _switch_divergence(golden: Trace, new: Trace, i: int, end: float, tolerance: float,
                        aligned: int) -> Divergence | None:
     """The first difference of finger ``i``'s state-function switches before ``end``."""
     finger = hand.FINGERS[i]
-    g = [(t, v) for t, v in golden.switches[i] if t <= end]
-    n = [(_aligned_time(golden, new, t, aligned), v) for t, v in new.switches[i] if t <= end]
+    g = [(t, v) for t, v in steady_switches(golden.switches[i], tolerance) if t <= end]
+    n = [(_aligned_time(golden, new, t, aligned), v)
+         for t, v in steady_switches(new.switches[i], tolerance) if t <= end]
 
     def at(time, golden_value, new_value, note, tol=None, signal="state_function"):
         j = _phase_at(golden, time)

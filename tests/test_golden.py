@@ -190,6 +190,24 @@ def test_another_state_function_value_or_an_extra_switch_is_reported():
     assert found.time == pytest.approx(1.9, abs=1e-12)
 
 
+def test_a_blip_of_the_state_function_shorter_than_the_time_tolerance_is_not_compared():
+    blip = 0.4 * TOLERANCES["switch_time"]
+    switches = copy.deepcopy(SWITCHES)
+    switches[1][1:2] = [(1.8, 1), (1.9, 0), (1.9 + blip, 1)]  # lost for a moment, found again
+    assert compare(_trace(), _trace(switches=switches)) is None
+    switches[1][1:4] = [(1.8, 1), (1.9, 0), (1.9 + 2.5 * TOLERANCES["switch_time"], 1)]
+    found = compare(_trace(), _trace(switches=switches))
+    assert (found.signal, found.finger, found.new) == ("state_function", "index", 0)
+    assert found.time == pytest.approx(1.9, abs=1e-12)
+
+
+def test_steady_switches_drop_blips_and_merge_what_they_split():
+    blips = [(0.0, 0), (1.3, 1), (1.46, 0), (1.47, 1), (3.57, -1), (3.59, 1), (3.73, -1),
+             (9.68, 0), (9.73, 2)]
+    assert golden.steady_switches(blips, 0.025) == [(0.0, 0), (1.3, 1), (3.73, -1), (9.68, 0),
+                                                     (9.73, 2)]
+
+
 def _prefix(end: float, phases=PHASES, switches=SWITCHES) -> Trace:
     """The first ``end`` s of a trace (a trial stopped early)."""
     cut = [(n, a, min(b, end)) for n, a, b in phases if a < end]

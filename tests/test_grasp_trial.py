@@ -118,8 +118,10 @@ def test_the_result_is_plain_json_with_every_field(adaptive):
     for field in ("object", "strategy", "true_error", "estimated_error", "compensation",
                   "success", "failure_reason", "final_dq", "fingers_in_contact",
                   "object_lift_mm", "pregrasp_object_shift_mm", "phases", "palm_contact",
-                  "sim_time_s", "wall_time_s", "real_time_factor"):
+                  "sim_time_s", "wall_time_s", "real_time_factor", "notes", "manifest"):
         assert field in result
+    identity = result["manifest"]["identity"]
+    assert set(identity) == {"scenario", "rule", "plan", "models", "package", "digest"}
     for phase in result["phases"]:
         assert phase["start"] <= phase["end"]
     assert result["sim_time_s"] == pytest.approx(result["phases"][-1]["end"], abs=0.02)
