@@ -17,8 +17,8 @@ import time
 from pathlib import Path
 
 from adagrasp_drake import objects
-from adagrasp_drake.arm_ik import ArmIKError
-from adagrasp_drake.scene import SceneConfig
+from adagrasp_drake.robot.arm_ik import ArmIKError
+from adagrasp_drake.sim.scene import SceneConfig
 
 
 class UsageError(ValueError):
@@ -63,8 +63,8 @@ def _check_output(path: str | None) -> None:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from adagrasp_drake.show import show
-    from adagrasp_drake.visualization import start_meshcat
+    from adagrasp_drake.sim.show import show
+    from adagrasp_drake.sim.visualization import start_meshcat
 
     config = _scene_config(args)
     _check_output(args.html)
@@ -102,7 +102,7 @@ def _cmd_objects(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from adagrasp_drake.planning import plan_grasp
+    from adagrasp_drake.grasp.planning import plan_grasp
 
     plan = plan_grasp(objects.get(args.object))
     rows = [{"finger": f.finger, "E_mm": (f.E * 1000).round(3).tolist(), "d": f.d.round(6).tolist(),
@@ -126,7 +126,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_plans(args: argparse.Namespace) -> int:
     from adagrasp_drake.files import write_atomically
-    from adagrasp_drake.planning import load_plans, plan_grasp, plans_yaml
+    from adagrasp_drake.grasp.planning import load_plans, plan_grasp, plans_yaml
 
     out = Path(args.out)
     _check_writable("--out", out)
@@ -157,8 +157,8 @@ def _finite(name: str, value: float, low: float, high: float, unit: str) -> floa
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from adagrasp_drake import maps
-    from adagrasp_drake.pose import MAX_SHIFT
+    from adagrasp_drake.grasp import maps
+    from adagrasp_drake.objects.pose import MAX_SHIFT
 
     range_mm = _finite("--range-mm", args.range_mm, 0.0, MAX_SHIFT * 1000.0, "mm")
     step_mm = _finite("--step-mm", args.step_mm, 0.0, range_mm, "mm (at most --range-mm)")
@@ -181,7 +181,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 
 def _cmd_compensation(args: argparse.Namespace) -> int:
-    from adagrasp_drake import maps
+    from adagrasp_drake.grasp import maps
 
     out = Path(args.out)
     if not out.resolve().parent.is_dir():
@@ -214,7 +214,7 @@ def _check_writable(option: str, path: Path) -> None:
 
 
 def _grasp_scenario(args: argparse.Namespace):
-    from adagrasp_drake.scenario import Scenario, load_scenario
+    from adagrasp_drake.sim.scenario import Scenario, load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else Scenario()
     _override_object_and_error(scenario, args)
@@ -250,8 +250,8 @@ def _summary(result) -> str:
 def _run_shown_trial(scenario, args: argparse.Namespace, title: str):
     """Simulate ``scenario`` with the view, plot and output options of ``grasp`` and
     ``replay`` (``--html``, ``--meshcat``, ``--port``, ``--plot``, ``--json``); its result."""
-    from adagrasp_drake.trial import run_trial
-    from adagrasp_drake.visualization import start_meshcat
+    from adagrasp_drake.sim.trial import run_trial
+    from adagrasp_drake.sim.visualization import start_meshcat
 
     for option in ("html", "plot"):
         path = getattr(args, option)
@@ -264,7 +264,7 @@ def _run_shown_trial(scenario, args: argparse.Namespace, title: str):
             print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr, flush=True)
     result, log = run_trial(scenario, meshcat=meshcat, html=args.html, realtime=args.meshcat)
     if args.plot:
-        from adagrasp_drake.plotting import write_trial_plot
+        from adagrasp_drake.sim.plotting import write_trial_plot
 
         write_trial_plot(log, args.plot, title=title)
     print(json.dumps(result.to_json(), indent=2) if args.json else _summary(result), flush=True)
@@ -290,7 +290,7 @@ def _keep_meshcat_open() -> None:
 
 
 def _cmd_robust(args: argparse.Namespace) -> int:
-    from adagrasp_drake.robust import ErrorDistribution, robust_quality
+    from adagrasp_drake.grasp.robust import ErrorDistribution, robust_quality
 
     obj = objects.get(args.object)
     distribution = ErrorDistribution(args.distribution, args.shift_mm, args.angle_deg)
@@ -312,8 +312,8 @@ def _cmd_robust(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from adagrasp_drake.campaign import load_campaign
-    from adagrasp_drake.execution import run_campaign
+    from adagrasp_drake.campaign.plan import load_campaign
+    from adagrasp_drake.campaign.execution import run_campaign
 
     config = load_campaign(args.config)
     store = Path(args.store or f"{Path(args.config).stem}.sqlite")
@@ -330,9 +330,9 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from adagrasp_drake.campaign import config_from_json
-    from adagrasp_drake.report import markdown, summarize, write_report
-    from adagrasp_drake.store import ResultsStore
+    from adagrasp_drake.campaign.plan import config_from_json
+    from adagrasp_drake.campaign.report import markdown, summarize, write_report
+    from adagrasp_drake.campaign.store import ResultsStore
 
     with ResultsStore(args.store) as store:
         rows = store.rows()
@@ -352,7 +352,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from adagrasp_drake.replay import identity_changes, reproduces, stored_trial
+    from adagrasp_drake.campaign.replay import identity_changes, reproduces, stored_trial
 
     row, scenario = stored_trial(args.store, args.key)
     result = _run_shown_trial(scenario, args, f"{row.key}, replayed").to_json()
@@ -369,7 +369,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_diagram(args: argparse.Namespace) -> int:
-    from adagrasp_drake.diagram import write_graph
+    from adagrasp_drake.sim.diagram import write_graph
 
     out = Path(args.out)
     _check_writable("--out", out)

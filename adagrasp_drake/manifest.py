@@ -4,7 +4,7 @@
 uncommitted changes) when the package is imported from a checkout, the versions of Python,
 Drake, NumPy and SciPy, the platform, the CPU model and count, and the floating-point paths that
 make another x86-64 CPU round differently (NumPy's dispatched SIMD extensions, OpenBLAS's kernel
-set). Together with a scenario's or campaign's identity (:mod:`adagrasp_drake.identity`) it says
+set). Together with a scenario's or campaign's identity (:mod:`adagrasp_drake.sim.identity`) it says
 whether two numbers may be compared.
 """
 

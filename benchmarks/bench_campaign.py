@@ -16,8 +16,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from adagrasp_drake.campaign import load_campaign, object_ranges, plan_trials
-from adagrasp_drake.execution import run_campaign
+from adagrasp_drake.campaign.plan import load_campaign, object_ranges, plan_trials
+from adagrasp_drake.campaign.execution import run_campaign
 from adagrasp_drake.paths import diagrams_dir
 
 

@@ -16,14 +16,14 @@ import time
 import numpy as np
 
 from adagrasp_drake import objects
-from adagrasp_drake.estimation import (
+from adagrasp_drake.sensing.estimation import (
     DEFAULT_OUTLIER_THRESHOLD,
     Contact,
     cramer_rao_bound,
     estimate_pose_error,
     side_surface_points,
 )
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.objects.pose import PoseError
 from pydrake.math import RigidTransform, RotationMatrix
 
 SIGMAS_MM = (0.0, 0.5, 1.0, 2.0)

@@ -13,12 +13,12 @@ success rate, and the first level whose success rate falls below the noise-free 
 import argparse
 from dataclasses import replace
 
-from adagrasp_drake.campaign import TrialSpec
-from adagrasp_drake.execution import LocalPool
+from adagrasp_drake.campaign.plan import TrialSpec
+from adagrasp_drake.campaign.execution import LocalPool
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.report import summarize
-from adagrasp_drake.scenario import load_scenario
-from adagrasp_drake.trial_worker import DEFAULT_RUNNER
+from adagrasp_drake.campaign.report import summarize
+from adagrasp_drake.sim.scenario import load_scenario
+from adagrasp_drake.campaign.worker import DEFAULT_RUNNER
 
 EXPERIMENTS = ("sphere_finger", "block")
 LOCATION_SIGMAS_MM = (0.0, 1.0, 2.0, 3.0, 4.0)

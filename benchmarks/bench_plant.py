@@ -10,8 +10,8 @@ import time
 
 from pydrake.systems.analysis import Simulator
 
-from adagrasp_drake.scene import SceneConfig
-from adagrasp_drake.show import build_holding_scene
+from adagrasp_drake.sim.scene import SceneConfig
+from adagrasp_drake.sim.show import build_holding_scene
 
 SIMULATED_S = 2.0
 

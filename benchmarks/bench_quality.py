@@ -2,7 +2,7 @@
 
 Run by hand: ``python benchmarks/bench_quality.py``. For 4 and 5 fingertip contacts with 8 cone edges
 (random force-closure grasps on the Φ72 sphere, fixed seed) prints the median and largest time of
-:func:`~adagrasp_drake.quality.q_distance`, of :func:`~adagrasp_drake.quality.q_distance_reference`
+:func:`~adagrasp_drake.grasp.quality.q_distance`, of :func:`~adagrasp_drake.grasp.quality.q_distance_reference`
 and of the bare ``scipy.spatial.ConvexHull`` call inside it, and the largest disagreement.
 """
 
@@ -11,7 +11,7 @@ import time
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from adagrasp_drake.quality import primitive_wrenches, q_distance, q_distance_reference
+from adagrasp_drake.grasp.quality import primitive_wrenches, q_distance, q_distance_reference
 
 RADIUS = 0.036
 """The Φ72 sphere (m); the torque scale is 1/RADIUS."""
@@ -83,8 +83,8 @@ def map_rows() -> list[str]:
     Φ72 sphere's pair within 1 s on one core.
     """
     from adagrasp_drake import objects
-    from adagrasp_drake.maps import quality_map
-    from adagrasp_drake.planning import planned_grasp
+    from adagrasp_drake.grasp.maps import quality_map
+    from adagrasp_drake.grasp.planning import planned_grasp
 
     repeats = 5
     rows = [f"{'object':<20} {'direct s':>9} {'comp s':>8} {'both med':>9} {'both min':>9} "

@@ -4,8 +4,8 @@ Run by hand: ``python benchmarks/bench_rest.py``. Prints the horizontal drift (m
 and 2.3 s of simulated time for a few sphere orientations; the reason the scenes default to ``sap``.
 """
 
-from adagrasp_drake.rest import rest_drift
-from adagrasp_drake.scene import CONTACT_APPROXIMATIONS, SceneConfig
+from adagrasp_drake.sim.rest import rest_drift
+from adagrasp_drake.sim.scene import CONTACT_APPROXIMATIONS, SceneConfig
 
 ORIENTATIONS = ((0.0, 0.0, 0.0), (0.3, 0.7, 0.2), (1.1, 0.2, 2.0))
 """Roll, pitch, yaw of the sphere, rad."""

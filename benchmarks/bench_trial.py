@@ -16,16 +16,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from adagrasp_drake.diagram import build_grasp_diagram
+from adagrasp_drake.sim.diagram import build_grasp_diagram
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.robot import (
+from adagrasp_drake.sim.actuation import (
     add_gravity_feedforward,
     add_position_hold,
     set_default_joint_positions,
 )
-from adagrasp_drake.scenario import load_scenario
-from adagrasp_drake.scene import ARM_JOINTS, add_scene, finger_joint_names
-from adagrasp_drake.trial import run_trial
+from adagrasp_drake.sim.scenario import load_scenario
+from adagrasp_drake.sim.scene import add_scene
+from adagrasp_drake.robot.joints import ARM_JOINTS, finger_joint_names
+from adagrasp_drake.sim.trial import run_trial
 
 EXPERIMENTS = ("sphere_finger", "sphere_arm", "cylinder", "block")
 

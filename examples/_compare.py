@@ -1,8 +1,8 @@
 """Shared by the experiment examples: run a scenario under two strategies and print both."""
 
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.scenario import load_scenario
-from adagrasp_drake.trial import run_trial
+from adagrasp_drake.sim.scenario import load_scenario
+from adagrasp_drake.sim.trial import run_trial
 
 
 def compare(name: str, baseline: str) -> None:

@@ -24,11 +24,11 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 from pydrake.systems.primitives import VectorLogSink  # noqa: E402
 
-from adagrasp_drake import hand  # noqa: E402
-from adagrasp_drake.finger_control import FingerCommand  # noqa: E402
-from adagrasp_drake.kinematics import FINGER  # noqa: E402
+from adagrasp_drake.robot import hand  # noqa: E402
+from adagrasp_drake.control.finger_control import FingerCommand  # noqa: E402
+from adagrasp_drake.robot.finger_kinematics import FINGER  # noqa: E402
 from adagrasp_drake.paths import make_parser  # noqa: E402
-from adagrasp_drake.robot import add_gravity_feedforward, set_default_joint_positions  # noqa: E402
+from adagrasp_drake.sim.actuation import add_gravity_feedforward, set_default_joint_positions  # noqa: E402
 from adagrasp_drake.systems.finger_controller import (HandCommand,  # noqa: E402
                                                       HybridFingerController,
                                                       connect_finger_controller)

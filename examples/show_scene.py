@@ -9,8 +9,8 @@ import argparse
 from pathlib import Path
 
 from adagrasp_drake.cli import load_scene_config
-from adagrasp_drake.show import show
-from adagrasp_drake.visualization import start_meshcat
+from adagrasp_drake.sim.show import show
+from adagrasp_drake.sim.visualization import start_meshcat
 
 SCENARIO = Path(__file__).resolve().parent.parent / "diagrams" / "show_scene.yaml"
 

@@ -7,7 +7,7 @@ import os
 import time
 from pathlib import Path
 
-from adagrasp_drake.trial_worker import run_scenario
+from adagrasp_drake.campaign.worker import run_scenario
 
 MARKERS = "ADAGRASP_TEST_MARKERS"
 """The folder where :func:`sleep` announces each trial it starts."""

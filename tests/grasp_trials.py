@@ -1,9 +1,9 @@
 """The paper's four experiments as the trial tests run them (shared by their test files)."""
 
-from adagrasp_drake import golden
+from adagrasp_drake.sim import golden
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.scenario import load_scenario
-from adagrasp_drake.trial import run_trial, simulate_trial
+from adagrasp_drake.sim.scenario import load_scenario
+from adagrasp_drake.sim.trial import run_trial, simulate_trial
 
 EXPERIMENTS = ("sphere_finger", "sphere_arm", "cylinder", "block")
 """``diagrams/grasp_{name}.yaml``."""

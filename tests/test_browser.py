@@ -31,7 +31,7 @@ import pytest
 from matplotlib.colors import rgb_to_hsv
 from PIL import Image
 
-from adagrasp_drake.finger_control import CONTACT, FREE, GRASP
+from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP
 from adagrasp_drake.objects import OBJECT_RGBA
 from adagrasp_drake.systems.fingertip_colors import STATE_COLORS
 

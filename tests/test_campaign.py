@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from adagrasp_drake import cli
-from adagrasp_drake.campaign import (
+from adagrasp_drake.campaign.plan import (
     PAPER_OBJECTS,
     CampaignConfig,
     ErrorRange,
@@ -28,11 +28,11 @@ from adagrasp_drake.campaign import (
     object_ranges,
     plan_trials,
 )
-from adagrasp_drake.compensation import rule_for
-from adagrasp_drake.execution import execute, run_campaign
+from adagrasp_drake.grasp.compensation import rule_for
+from adagrasp_drake.campaign.execution import execute, run_campaign
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.report import csv_text, markdown, summarize, write_report
-from adagrasp_drake.store import ResultsStore, StoreMismatch
+from adagrasp_drake.campaign.report import csv_text, markdown, summarize, write_report
+from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch
 from campaigns import write_campaign as _write
 
 TESTS = Path(__file__).resolve().parent
@@ -308,7 +308,7 @@ def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_pat
 def test_every_stored_trial_keeps_its_scenario_and_the_manifest_of_what_ran_it(uninterrupted):
     from dataclasses import asdict
 
-    from adagrasp_drake.identity import campaign_identity, digest
+    from adagrasp_drake.sim.identity import campaign_identity, digest
     from adagrasp_drake.manifest import run_manifest
 
     config = load_campaign(_write(uninterrupted.parent))
@@ -369,7 +369,7 @@ def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys)
 
 @pytest.mark.slow
 def test_the_report_of_unfinished_trials_counts_them_as_failures(uninterrupted, tmp_path):
-    from adagrasp_drake.execution import make_row
+    from adagrasp_drake.campaign.execution import make_row
 
     with ResultsStore(uninterrupted) as s:
         rows = s.rows()
@@ -394,7 +394,7 @@ def test_a_store_with_no_trials_gives_no_report(tmp_path, capsys):
 
 
 def test_the_estimation_error_takes_each_component_from_its_first_estimate():
-    from adagrasp_drake.report import first_estimate
+    from adagrasp_drake.campaign.report import first_estimate
 
     angle_then_position = [{"dx_mm": None, "dy_mm": None, "dtheta_deg": 29.0},
                            {"dx_mm": -5.2, "dy_mm": 4.9, "dtheta_deg": 30.5},

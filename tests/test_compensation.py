@@ -5,9 +5,9 @@ import math
 import pytest
 
 from adagrasp_drake import objects
-from adagrasp_drake.compensation import decide, rule_for, shipped_table
-from adagrasp_drake.maps import ObjectCompensation
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.grasp.compensation import decide, rule_for, shipped_table
+from adagrasp_drake.grasp.maps import ObjectCompensation
+from adagrasp_drake.objects.pose import PoseError
 
 
 def _rule(**kwargs):

@@ -7,7 +7,7 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
 from adagrasp_drake import objects
-from adagrasp_drake.estimation import (
+from adagrasp_drake.sensing.estimation import (
     DEFAULT_OUTLIER_THRESHOLD,
     Contact,
     PoseErrorEstimate,
@@ -16,7 +16,7 @@ from adagrasp_drake.estimation import (
     position_rms_bound,
     side_surface_points,
 )
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.objects.pose import PoseError
 
 IDENTITY = RigidTransform()
 YAWED = RigidTransform(RotationMatrix.MakeZRotation(0.7), [0.55, -0.12, 0.03])

@@ -8,8 +8,8 @@ only as a planned finger that ends the pre-grasp without contact.
 
 import pytest
 
-from adagrasp_drake.scenario import Scenario
-from adagrasp_drake.trial import run_trial
+from adagrasp_drake.sim.scenario import Scenario
+from adagrasp_drake.sim.trial import run_trial
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
 

@@ -5,11 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from adagrasp_drake import hand, objects
-from adagrasp_drake.finger_control import (CONTACT, FREE, GRASP, MAX_FINGERTIP_FORCE, MISSED,
+from adagrasp_drake import objects
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MAX_FINGERTIP_FORCE, MISSED,
                                            ControlGains, FingerCommand, FingerState,
                                            default_contact_force, position_compliance, step)
-from adagrasp_drake.kinematics import FINGER
+from adagrasp_drake.robot.finger_kinematics import FINGER
 
 H = 0.002
 """Controller period of these tests, s."""

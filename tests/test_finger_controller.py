@@ -14,13 +14,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from adagrasp_drake import contact, hand, objects
-from adagrasp_drake.finger_control import (CONTACT, FREE, GRASP, MISSED, ControlGains,
+from adagrasp_drake import objects
+
+from adagrasp_drake.objects import materials
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MISSED, ControlGains,
                                            FingerCommand, default_contact_force)
-from adagrasp_drake.kinematics import FINGER
+from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.paths import make_parser
-from adagrasp_drake.robot import add_gravity_feedforward, set_default_joint_positions
-from adagrasp_drake.scene import actuated_joint_names
+from adagrasp_drake.sim.actuation import add_gravity_feedforward, set_default_joint_positions
+from adagrasp_drake.robot.joints import actuated_joint_names
 from adagrasp_drake.systems.finger_controller import (HandCommand, HybridFingerController,
                                                       connect_finger_controller)
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
@@ -108,7 +112,7 @@ def _simulate(*, contact_height: float, duration: float, wall: bool = False, obj
     plant.Finalize()
     if obj is not None:
         inspector = scene_graph.model_inspector()
-        mu = contact.table_geometry_friction(obj)
+        mu = materials.table_geometry_friction(obj)
         for geometry in plant.GetCollisionGeometriesForBody(plant.GetBodyByName("table")):
             props = ProximityProperties(inspector.GetProximityProperties(geometry))
             props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu, mu))

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from pydrake.geometry import Capsule, Rgba
 
-from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
 from adagrasp_drake.objects import OBJECT_RGBA
 from adagrasp_drake.systems.fingertip_colors import STATE_COLORS, FingertipColors, state_color
-from adagrasp_drake.visualization import start_meshcat
+from adagrasp_drake.sim.visualization import start_meshcat
 
 
 def _hue_deg(rgba) -> float:

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from adagrasp_drake.forces import GraspForceError, grasp_forces
+from adagrasp_drake.grasp.forces import GraspForceError, grasp_forces
 
 RADIUS = 0.036
 G = 9.81

@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adagrasp_drake import golden, hand
-from adagrasp_drake.golden import TOLERANCES, Trace, compare
+from adagrasp_drake.sim import golden
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.sim.golden import TOLERANCES, Trace, compare
 
 GOLDEN_DIR = Path(__file__).parent / "golden"
 

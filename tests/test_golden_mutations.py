@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from adagrasp_drake import golden
+from adagrasp_drake.sim import golden
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from adagrasp_drake import objects
-from adagrasp_drake.finger_control import MAX_FINGERTIP_FORCE
-from adagrasp_drake.forces import grasp_forces
-from adagrasp_drake.grasp_actions import commanded_grasp_force, remaining_grasp
-from adagrasp_drake.grasp_simulation import GraspSimulator
-from adagrasp_drake.planning import grasp_quality, planned_grasp
+from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE
+from adagrasp_drake.grasp.forces import grasp_forces
+from adagrasp_drake.control.grasp_actions import commanded_grasp_force, remaining_grasp
+from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
+from adagrasp_drake.grasp.planning import grasp_quality, planned_grasp
 
 SCALE, MINIMUM = 1.5, 1.0
 

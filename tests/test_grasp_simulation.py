@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from adagrasp_drake import hand, objects
-from adagrasp_drake.grasp_simulation import (
+from adagrasp_drake import objects
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.grasp.kinematic_grasp import (
     OVERTRAVEL, GraspSimulator, simulate_grasp)
-from adagrasp_drake.kinematics import FINGER, reachable_many
-from adagrasp_drake.planning import planned_grasp
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.robot.finger_kinematics import FINGER, reachable_many
+from adagrasp_drake.grasp.planning import planned_grasp
+from adagrasp_drake.objects.pose import PoseError
 
 SPHERE = "sphere_d72"
 

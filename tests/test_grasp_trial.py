@@ -12,10 +12,12 @@ from pathlib import Path
 import pytest
 from grasp_trials import BASELINE, EXPERIMENTS, golden_trial
 
-from adagrasp_drake import golden, objects
-from adagrasp_drake.compensation import decide, rule_for
+from adagrasp_drake import objects
+
+from adagrasp_drake.sim import golden
+from adagrasp_drake.grasp.compensation import decide, rule_for
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.objects.pose import PoseError
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
 
@@ -128,7 +130,7 @@ def test_the_result_is_plain_json_with_every_field(adaptive):
 
 
 def test_the_committed_diagram_graph_matches_the_code():
-    from adagrasp_drake.diagram import graph_text
+    from adagrasp_drake.sim.diagram import graph_text
 
     committed = Path(diagrams_dir() / "grasp_diagram.dot").read_text()
     assert graph_text() == committed, "run `adagrasp diagram` and commit diagrams/grasp_diagram.dot"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JointActuatorIndex
 
-from adagrasp_drake import hand
+from adagrasp_drake.robot import hand
 from adagrasp_drake.paths import models_dir
 
 
@@ -72,7 +72,7 @@ def test_each_fingertip_body_has_one_collision_geometry_and_the_tip_frame(hand_p
 
 def test_thumb_opposes_the_fingers():
     """Flexing moves the thumb tip towards the palm side the fingers curl to, and vice versa."""
-    from adagrasp_drake.kinematics import FINGER
+    from adagrasp_drake.robot.finger_kinematics import FINGER
 
     def tip(finger, q):
         return hand.FINGER_BASES[finger].multiply(FINGER.forward(q))

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from adagrasp_drake import hand
-from adagrasp_drake.kinematics import FINGER, FingerKinematics, UnreachableError
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.finger_kinematics import FINGER, FingerKinematics, UnreachableError
 
 
 def _random_q(rng, n):

@@ -9,8 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adagrasp_drake import cli, maps, objects
-from adagrasp_drake.planning import planned_grasp
+from adagrasp_drake import cli, objects
+
+from adagrasp_drake.grasp import maps
+from adagrasp_drake.grasp.planning import planned_grasp
 
 SPHERE = "sphere_d72"
 BOX = "cuboid_40x60x200"

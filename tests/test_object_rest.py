@@ -3,8 +3,8 @@
 import pytest
 
 from adagrasp_drake import objects
-from adagrasp_drake.rest import rest_drift
-from adagrasp_drake.scene import PoseErrorConfig, SceneConfig
+from adagrasp_drake.sim.rest import rest_drift
+from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
 

@@ -10,7 +10,9 @@ import pytest
 from scipy import integrate
 from scipy.stats import qmc
 
-from adagrasp_drake import contact, objects, paths
+from adagrasp_drake import objects, paths
+
+from adagrasp_drake.objects import materials, shapes
 from adagrasp_drake.objects import Circle, Cuboid, Cylinder, Frustum, Polygon, Prism, Sphere
 
 CATALOG = objects.catalog()
@@ -635,7 +637,7 @@ def test_non_catalog_objects_can_be_written_and_parsed_with_their_mesh(tmp_path)
 
 
 def test_command_line_writes_the_model_files(tmp_path, capsys):
-    assert objects.main([str(tmp_path / "out")]) == 0
+    assert shapes.main([str(tmp_path / "out")]) == 0
     assert "wrote 42 files" in capsys.readouterr().out
     assert (tmp_path / "out" / "cone_d60_h100.obj").is_file()
 
@@ -713,12 +715,12 @@ def test_every_shipped_object_has_rigid_hydroelastic_collision_with_the_geometry
         props = inspector.GetProximityProperties(geometry)
         assert props.HasProperty("hydroelastic", "compliance_type")
         friction = props.GetProperty("material", "coulomb_friction")
-        mu = contact.object_geometry_friction(obj)
+        mu = materials.object_geometry_friction(obj)
         # exact: the SDF holds repr(mu) (plain scalar arithmetic of the frictions), which Drake
         # parses back to the same double; the dissipation is a constant
         assert friction.static_friction() == friction.dynamic_friction() == mu
         dissipation = props.GetProperty("material", "hunt_crossley_dissipation")
-        assert dissipation == contact.OBJECT_HUNT_CROSSLEY_DISSIPATION
+        assert dissipation == materials.OBJECT_HUNT_CROSSLEY_DISSIPATION
         assert inspector.GetPerceptionProperties(geometry) is None
         if obj.mesh_obj() is not None:  # the relative URI resolved next to the package:// SDF
             mesh_path = Path(inspector.GetShape(geometry).source().path())
@@ -737,31 +739,31 @@ def test_every_shipped_object_has_rigid_hydroelastic_collision_with_the_geometry
 
 def test_partner_friction_inverts_drakes_combination():
     for target, known in ((0.5, 1.0), (0.3, 1.0), (1.0, 1.0), (0.2, 0.15), (1.9, 1.0), (0.0, 0.7)):
-        partner = contact.partner_friction(target, known)
-        assert contact.combined_friction(partner, known) == pytest.approx(target, rel=1e-14)
+        partner = materials.partner_friction(target, known)
+        assert materials.combined_friction(partner, known) == pytest.approx(target, rel=1e-14)
     # exact: 2 * 1 * 1 / 2, and the explicit 0.0 for two frictionless surfaces
-    assert contact.combined_friction(1.0, 1.0) == 1.0
-    assert contact.combined_friction(0.5, 1.5) == pytest.approx(0.75)
-    assert contact.combined_friction(0.0, 0.0) == 0.0
-    assert contact.partner_friction(0.5, 1.0) == pytest.approx(1.0 / 3.0)
+    assert materials.combined_friction(1.0, 1.0) == 1.0
+    assert materials.combined_friction(0.5, 1.5) == pytest.approx(0.75)
+    assert materials.combined_friction(0.0, 0.0) == 0.0
+    assert materials.partner_friction(0.5, 1.0) == pytest.approx(1.0 / 3.0)
     unreachable = r"target friction 2\.0 cannot be reached with a partner of mu_known 1\.0"
     with pytest.raises(ValueError, match=unreachable):
-        contact.partner_friction(2.0, 1.0)
+        materials.partner_friction(2.0, 1.0)
     with pytest.raises(ValueError, match=r"mu1 must be a finite number >= 0, got -1"):
-        contact.combined_friction(-1, 1.0)
+        materials.combined_friction(-1, 1.0)
 
 
 def test_object_and_table_geometry_frictions_reproduce_the_pair_coefficients():
     for obj in CATALOG:
-        mu_object = contact.object_geometry_friction(obj)
-        mu_table = contact.table_geometry_friction(obj)
-        fingertip_pair = contact.combined_friction(mu_object, contact.FINGERTIP_MU)
+        mu_object = materials.object_geometry_friction(obj)
+        mu_table = materials.table_geometry_friction(obj)
+        fingertip_pair = materials.combined_friction(mu_object, materials.FINGERTIP_MU)
         assert fingertip_pair == pytest.approx(obj.friction_fingertip, rel=1e-14)
-        table_pair = contact.combined_friction(mu_object, mu_table)
+        table_pair = materials.combined_friction(mu_object, mu_table)
         assert table_pair == pytest.approx(obj.friction_table, rel=1e-14)
     block = objects.get("block_31x62x100")
-    assert contact.object_geometry_friction(block) == 1.0  # exact: 1 * 1 / (2 - 1)
-    assert contact.table_geometry_friction(block) == pytest.approx(0.3 / 1.7, rel=1e-14)
+    assert materials.object_geometry_friction(block) == 1.0  # exact: 1 * 1 / (2 - 1)
+    assert materials.table_geometry_friction(block) == pytest.approx(0.3 / 1.7, rel=1e-14)
 
 
 def test_model_directory_is_inside_the_package_models():

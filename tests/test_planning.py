@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from adagrasp_drake import cli, hand, objects
-from adagrasp_drake.kinematics import FINGER
+from adagrasp_drake import cli, objects
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.paths import diagrams_dir
-from adagrasp_drake.planning import (
+from adagrasp_drake.grasp.planning import (
     PLANS_FILE,
     load_plans,
     plan_from_data,
@@ -102,7 +104,7 @@ def test_unused_finger_is_named_in_the_error():
 def test_a_finger_in_a_symmetry_plane_of_the_sphere_touches_in_that_plane():
     """Palm over the sphere with its axis in the middle finger's flexion plane (y_P = 10 mm):
     the layout is mirror-symmetric about that plane, so the contact is in it too."""
-    from adagrasp_drake.planning import _finger_plan, _Palm
+    from adagrasp_drake.grasp.planning import _finger_plan, _Palm
 
     obj = objects.get("sphere_d72")
     y_middle = hand.FINGER_BASES["middle"].translation()[1]
@@ -120,8 +122,8 @@ def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
     planning with the arm's reachability picks the best grasp the arm can make."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from adagrasp_drake.arm_ik import palm_reachability
-    from adagrasp_drake.scene import SceneConfig, add_scene
+    from adagrasp_drake.robot.arm_ik import palm_reachability
+    from adagrasp_drake.sim.scene import SceneConfig, add_scene
 
     scene = add_scene(DiagramBuilder(), SceneConfig(object="cylinder_d40_h200"))
     reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),

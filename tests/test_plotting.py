@@ -4,11 +4,11 @@ folder."""
 import numpy as np
 import pytest
 
-from adagrasp_drake import plotting
-from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
-from adagrasp_drake.hand import FINGERS
+from adagrasp_drake.sim import plotting
+from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.robot.hand import FINGERS
 from adagrasp_drake.systems.supervisor import PHASES
-from adagrasp_drake.trial import TrialLog
+from adagrasp_drake.sim.trial import TrialLog
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PERIOD = 0.01

@@ -7,7 +7,7 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
 from adagrasp_drake import objects
-from adagrasp_drake.pose import PoseError, true_object_pose
+from adagrasp_drake.objects.pose import PoseError, true_object_pose
 
 
 def test_shift_is_expressed_in_the_nominal_object_frame():

@@ -7,10 +7,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from adagrasp_drake import hand
-from adagrasp_drake.arm_ik import palm_over_object, solve_palm_pose
-from adagrasp_drake.robot import add_gravity_feedforward, desired_state, set_default_joint_positions
-from adagrasp_drake.scene import PoseErrorConfig, SceneConfig, add_scene
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.arm_ik import palm_over_object, solve_palm_pose
+from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
+from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig, add_scene
 from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderNoise
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from adagrasp_drake import quality
-from adagrasp_drake.quality import (
+from adagrasp_drake.grasp import quality
+from adagrasp_drake.grasp.quality import (
     is_force_closure,
     primitive_wrenches,
     q_distance,

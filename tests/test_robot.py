@@ -5,9 +5,10 @@ import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
-from adagrasp_drake.arm_ik import ArmIKError, palm_over_object, solve_palm_pose
-from adagrasp_drake.robot import desired_state, gravity_feedforward_matrix, held_joints_map
-from adagrasp_drake.scene import SceneConfig, actuated_joint_names, add_scene, finger_joint_names
+from adagrasp_drake.robot.arm_ik import ArmIKError, palm_over_object, solve_palm_pose
+from adagrasp_drake.sim.actuation import desired_state, gravity_feedforward_matrix, held_joints_map
+from adagrasp_drake.sim.scene import SceneConfig, add_scene
+from adagrasp_drake.robot.joints import actuated_joint_names, finger_joint_names
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from adagrasp_drake import objects
-from adagrasp_drake.grasp_simulation import GraspSimulator
-from adagrasp_drake.planning import planned_grasp
-from adagrasp_drake.pose import MAX_SHIFT, PoseError
-from adagrasp_drake.robust import ErrorDistribution, robust_quality, wilson_interval
+from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
+from adagrasp_drake.grasp.planning import planned_grasp
+from adagrasp_drake.objects.pose import MAX_SHIFT, PoseError
+from adagrasp_drake.grasp.robust import ErrorDistribution, robust_quality, wilson_interval
 
 SPHERE = "sphere_d72"
 BLOCK = "block_31x62x100"

@@ -16,13 +16,13 @@ import pytest
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
-import adagrasp_drake.diagram
-import adagrasp_drake.plotting
-import adagrasp_drake.trial
-import adagrasp_drake.visualization
+import adagrasp_drake.sim.diagram
+import adagrasp_drake.sim.plotting
+import adagrasp_drake.sim.trial
+import adagrasp_drake.sim.visualization
 from adagrasp_drake import cli
-from adagrasp_drake.finger_control import ControlGains
-from adagrasp_drake.scenario import (
+from adagrasp_drake.control.finger_control import ControlGains
+from adagrasp_drake.sim.scenario import (
     _RANGES,
     STRATEGIES,
     ControllerOptions,
@@ -32,7 +32,7 @@ from adagrasp_drake.scenario import (
     _numbers,
     load_scenario,
 )
-from adagrasp_drake.scene import PoseErrorConfig, SceneConfig
+from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 PREFIX = "adagrasp: error: "
@@ -50,10 +50,10 @@ def no_simulation(monkeypatch):
             raise SimulationStarted(f"{name} was called: input passed validation")
         return refuse
 
-    monkeypatch.setattr(adagrasp_drake.trial, "run_trial", stub("run_trial"))
-    monkeypatch.setattr(adagrasp_drake.visualization, "start_meshcat", stub("start_meshcat"))
-    monkeypatch.setattr(adagrasp_drake.plotting, "write_trial_plot", stub("write_trial_plot"))
-    monkeypatch.setattr(adagrasp_drake.diagram, "write_graph", stub("write_graph"))
+    monkeypatch.setattr(adagrasp_drake.sim.trial, "run_trial", stub("run_trial"))
+    monkeypatch.setattr(adagrasp_drake.sim.visualization, "start_meshcat", stub("start_meshcat"))
+    monkeypatch.setattr(adagrasp_drake.sim.plotting, "write_trial_plot", stub("write_trial_plot"))
+    monkeypatch.setattr(adagrasp_drake.sim.diagram, "write_graph", stub("write_graph"))
 
 
 def error_line(capsys) -> str:

@@ -9,17 +9,22 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from adagrasp_drake import contact, hand, objects
-from adagrasp_drake.arm_ik import solve_palm_pose
-from adagrasp_drake.kinematics import FINGER
+from adagrasp_drake import objects
+
+from adagrasp_drake.objects import materials
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.arm_ik import solve_palm_pose
+from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.paths import models_dir
-from adagrasp_drake.robot import (
+from adagrasp_drake.sim.actuation import (
     add_gravity_feedforward,
     desired_state,
     set_default_joint_positions,
 )
-from adagrasp_drake.scene import ARM_JOINTS, SceneConfig, add_scene
-from adagrasp_drake.show import build_holding_scene
+from adagrasp_drake.sim.scene import SceneConfig, add_scene
+from adagrasp_drake.robot.joints import ARM_JOINTS
+from adagrasp_drake.sim.show import build_holding_scene
 
 
 @pytest.fixture(scope="module")
@@ -61,8 +66,8 @@ def test_drake_combines_geometry_frictions_into_the_objects_own(name):
     mu_object = _friction(scene, scene.object_body)
     mu_table = _friction(scene, plant.GetBodyByName("table", scene.table))
     mu_tip = _friction(scene, plant.GetBodyByName("index_fingertip"))
-    assert contact.combined_friction(mu_object, mu_table) == pytest.approx(obj.friction_table)
-    assert contact.combined_friction(mu_object, mu_tip) == pytest.approx(obj.friction_fingertip)
+    assert materials.combined_friction(mu_object, mu_table) == pytest.approx(obj.friction_table)
+    assert materials.combined_friction(mu_object, mu_tip) == pytest.approx(obj.friction_fingertip)
     inspector = scene.scene_graph.model_inspector()
     (object_geometry,) = plant.GetCollisionGeometriesForBody(scene.object_body)
     (tip_geometry,) = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("index_fingertip"))
@@ -84,9 +89,9 @@ def test_a_heavier_slipperier_object_is_simulated_while_the_scene_keeps_the_mode
     mu_object = _friction(scene, body)
     mu_table = _friction(scene, plant.GetBodyByName("table", scene.table))
     mu_tip = _friction(scene, plant.GetBodyByName("index_fingertip"))
-    assert contact.combined_friction(mu_object, mu_tip) == pytest.approx(
+    assert materials.combined_friction(mu_object, mu_tip) == pytest.approx(
         0.4 * model.friction_fingertip)
-    assert contact.combined_friction(mu_object, mu_table) == pytest.approx(
+    assert materials.combined_friction(mu_object, mu_table) == pytest.approx(
         0.4 * model.friction_table)
 
 

@@ -9,12 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from adagrasp_drake import cli, identity
-from adagrasp_drake.campaign import load_campaign, plan_trials
-from adagrasp_drake.execution import make_row, run_campaign
+from adagrasp_drake import cli
+
+from adagrasp_drake.sim import identity
+from adagrasp_drake.campaign.plan import load_campaign, plan_trials
+from adagrasp_drake.campaign.execution import make_row, run_campaign
 from adagrasp_drake.manifest import run_manifest
-from adagrasp_drake.report import markdown, summarize
-from adagrasp_drake.store import ResultsStore, StoreMismatch
+from adagrasp_drake.campaign.report import markdown, summarize
+from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch
 from campaigns import write_campaign
 
 TESTS = Path(__file__).resolve().parent

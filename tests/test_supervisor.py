@@ -22,14 +22,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from adagrasp_drake import hand
-from adagrasp_drake.arm_ik import ArmIKError
-from adagrasp_drake.compensation import decide, rule_for
-from adagrasp_drake.estimation import PoseErrorEstimate
-from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
-from adagrasp_drake.grasp_actions import RemainingGrasp
-from adagrasp_drake.pose import PoseError
-from adagrasp_drake.scenario import SequenceOptions
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.arm_ik import ArmIKError
+from adagrasp_drake.grasp.compensation import decide, rule_for
+from adagrasp_drake.sensing.estimation import PoseErrorEstimate
+from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.control.grasp_actions import RemainingGrasp
+from adagrasp_drake.objects.pose import PoseError
+from adagrasp_drake.sim.scenario import SequenceOptions
 from adagrasp_drake.systems.finger_controller import HandCommand
 from adagrasp_drake.systems.pose_estimator import COMPONENTS
 from adagrasp_drake.systems.supervisor import (

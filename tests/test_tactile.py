@@ -10,9 +10,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from adagrasp_drake import hand
+from adagrasp_drake.robot import hand
 from adagrasp_drake.paths import make_parser
-from adagrasp_drake.robot import add_gravity_feedforward, desired_state, set_default_joint_positions
+from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
 from adagrasp_drake.systems.tactile import (
     FINGER_FIELDS,
     TactileNoise,

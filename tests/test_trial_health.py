@@ -7,9 +7,9 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from adagrasp_drake import trial
-from adagrasp_drake.scenario import Scenario
-from adagrasp_drake.scene import SceneConfig, add_scene
+from adagrasp_drake.sim import trial
+from adagrasp_drake.sim.scenario import Scenario
+from adagrasp_drake.sim.scene import SceneConfig, add_scene
 
 
 @pytest.fixture(scope="module")

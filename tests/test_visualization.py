@@ -5,12 +5,12 @@ import struct
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from adagrasp_drake import hand
-from adagrasp_drake.diagram import build_grasp_diagram
-from adagrasp_drake.finger_control import FREE
-from adagrasp_drake.scenario import Scenario
+from adagrasp_drake.robot import hand
+from adagrasp_drake.sim.diagram import build_grasp_diagram
+from adagrasp_drake.control.finger_control import FREE
+from adagrasp_drake.sim.scenario import Scenario
 from adagrasp_drake.systems.fingertip_colors import STATE_COLORS
-from adagrasp_drake.visualization import fingertip_paths, start_meshcat
+from adagrasp_drake.sim.visualization import fingertip_paths, start_meshcat
 
 
 @pytest.fixture(scope="module")

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from adagrasp_drake.campaign import CampaignConfig, ErrorRange, plan_trials
-from adagrasp_drake.execution import run_campaign
-from adagrasp_drake.store import ResultsStore
+from adagrasp_drake.campaign.plan import CampaignConfig, ErrorRange, plan_trials
+from adagrasp_drake.campaign.execution import run_campaign
+from adagrasp_drake.campaign.store import ResultsStore
 from campaign_runners import MARKERS, SLEEP_S, trial_name
 
 TESTS = Path(__file__).resolve().parent
@@ -41,7 +41,7 @@ def _trial_alive(pid: int) -> bool:
         command = Path(f"/proc/{pid}/cmdline").read_bytes()
     except (OSError, IndexError):
         return False
-    return state != "Z" and b"adagrasp_drake.trial_worker" in command
+    return state != "Z" and b"adagrasp_drake.campaign.worker" in command
 
 
 def _markers(folder: Path) -> list[dict]:
@@ -71,7 +71,7 @@ def _kill(process: subprocess.Popen) -> None:
 CAMPAIGN = """\
 import sys, threading, time
 from pathlib import Path
-from adagrasp_drake.execution import start_trial
+from adagrasp_drake.campaign.execution import start_trial
 
 task, folder = sys.argv[1], Path(sys.argv[2])
 held = []

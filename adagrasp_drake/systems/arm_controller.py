@@ -1,7 +1,7 @@
 """ArmController: follow the joint trajectory the supervisor sends, through the arm's position loop.
 
 The ``goal`` input holds an :class:`ArmGoal` (an id and joint-angle waypoints). When a goal with a
-new id arrives, the next periodic update starts a trajectory (:func:`adagrasp_drake.arm_motion.
+new id arrives, the next periodic update starts a trajectory (:func:`adagrasp_drake.robot.arm_motion.
 joint_trajectory`) from where the arm is commanded to be at that instant to the goal's last
 waypoint, at rest at both ends. The output is the desired arm state ``[q_d; v_d]`` for
 ``plant.get_desired_state_input_port(arm)``: the trajectory and its derivative at the context's
@@ -18,8 +18,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from pydrake.trajectories import PiecewisePolynomial
 
-from adagrasp_drake.arm_motion import MAX_JOINT_SPEED, joint_trajectory
-from adagrasp_drake.scene import ARM_JOINTS
+from adagrasp_drake.robot.arm_motion import MAX_JOINT_SPEED, joint_trajectory
+from adagrasp_drake.robot.joints import ARM_JOINTS
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """HybridFingerController: impedance/force control of all five fingers in one LeafSystem.
 
 One system for the whole hand (a Python system costs about 60-130 µs an update, five would cost
-five times that). The control laws and the state function are in :mod:`adagrasp_drake.finger_control`;
-this system only packs one :class:`~adagrasp_drake.finger_control.FingerState` per finger into its
+five times that). The control laws and the state function are in :mod:`adagrasp_drake.control.finger_control`;
+this system only packs one :class:`~adagrasp_drake.control.finger_control.FingerState` per finger into its
 discrete state, updates it by a periodic event at the controller rate and reads it out.
 
 Cost (measured on the 2-core test machine): about 0.1 ms an update per reaching or pressing
@@ -22,10 +22,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from adagrasp_drake import hand
-from adagrasp_drake.finger_control import ControlGains, FingerCommand, FingerState, step
-from adagrasp_drake.kinematics import FINGER
-from adagrasp_drake.scene import actuated_joint_names
+from adagrasp_drake.robot import hand
+from adagrasp_drake.control.finger_control import ControlGains, FingerCommand, FingerState, step
+from adagrasp_drake.robot.finger_kinematics import FINGER
+from adagrasp_drake.robot.joints import actuated_joint_names
 
 
 class HandCommand:

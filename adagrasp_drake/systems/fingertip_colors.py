@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import Context, EventStatus, LeafSystem
 
-from adagrasp_drake.finger_control import CONTACT, FREE, GRASP, MISSED
+from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
 
 STATE_COLORS = {
     FREE: (0.15, 0.45, 0.85, 1.0),
@@ -50,7 +50,7 @@ class FingertipColors(LeafSystem):
     did. It remembers what it sent in the system, not in the context: that is the state of the
     viewer outside the simulation, as in Drake's own MeshcatVisualizer; an initialization event
     forgets it, since MeshcatVisualizer draws the scene anew then. ``paths`` name the geometries as
-    MeshcatVisualizer does (:func:`adagrasp_drake.visualization.illustration_path`); their objects
+    MeshcatVisualizer does (:func:`adagrasp_drake.sim.visualization.illustration_path`); their objects
     sit at ``path + "/<object>"``. Raises ValueError for no paths or a period outside (0, 1] s.
     """
 

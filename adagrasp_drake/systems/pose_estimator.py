@@ -5,8 +5,8 @@ The supervisor raises ``request`` = [id, components, c_dx, c_dy, c_dθ] (``id`` 
 paper's two-stage use; ``c`` the error the arm has already compensated, m and rad, so that the fit
 starts from, and the position stage holds the angle of, the pose the strategy now believes in). At
 its next periodic update the estimator takes the touching fingertips' contacts through the
-measured joint angles (:mod:`adagrasp_drake.contact_kinematics`), fits the pose error relative to
-``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.estimation.estimate_pose_error`), and holds the
+measured joint angles (:mod:`adagrasp_drake.sensing.contact_kinematics`), fits the pose error relative to
+``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds the
 result, expressed again relative to the nominal pose (``c`` then the fit), until the next request.
 Only joint and tactile measurements enter; the object's true pose is never an input.
 """
@@ -21,10 +21,10 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
-from adagrasp_drake.contact_kinematics import RobotKinematics, world_contacts
-from adagrasp_drake.estimation import Contact, PoseErrorEstimate, estimate_pose_error
+from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, world_contacts
+from adagrasp_drake.sensing.estimation import Contact, PoseErrorEstimate, estimate_pose_error
 from adagrasp_drake.objects import ObjectModel
-from adagrasp_drake.pose import PoseError
+from adagrasp_drake.objects.pose import PoseError
 
 COMPONENTS = ("all", "angle", "position")
 """The ``components`` code of the request input, by index."""

@@ -13,7 +13,7 @@ Phases (:data:`PHASES`), each with a timeout:
   stopped short (held back by the object) for ``settle_s``.
 * ``estimate`` (adaptive only): the ContactPoseEstimator fits the pose error to the contacts
   (rotating bodies: Δx, Δy; others: first Δθ, then, after the arm has turned, Δx, Δy), and the
-  compensation rule (:func:`adagrasp_drake.compensation.decide`) judges what is left of it after
+  compensation rule (:func:`adagrasp_drake.grasp.compensation.decide`) judges what is left of it after
   the compensations made so far: ``none`` grasps; ``fingers`` retracts and reaches again on
   replanned lines (``finger_compensation``); ``arm`` retracts, moves the palm with the estimated
   object (``arm_compensation``) and pre-grasps again, at most ``max_arm_compensations`` times
@@ -47,13 +47,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
-from adagrasp_drake import hand
-from adagrasp_drake.arm_ik import ArmIKError
-from adagrasp_drake.compensation import decide
-from adagrasp_drake.estimation import PoseErrorEstimate
-from adagrasp_drake.finger_control import CONTACT, GRASP, MISSED
-from adagrasp_drake.pose import PoseError
-from adagrasp_drake.scenario import SequenceOptions
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.arm_ik import ArmIKError
+from adagrasp_drake.grasp.compensation import decide
+from adagrasp_drake.sensing.estimation import PoseErrorEstimate
+from adagrasp_drake.control.finger_control import CONTACT, GRASP, MISSED
+from adagrasp_drake.objects.pose import PoseError
+from adagrasp_drake.sim.scenario import SequenceOptions
 from adagrasp_drake.systems.arm_controller import ArmGoal
 from adagrasp_drake.systems.finger_controller import HandCommand
 from adagrasp_drake.systems.pose_estimator import COMPONENTS
@@ -245,7 +245,7 @@ def advance(memory: Memory, m: Measurements, actions, strategy: Strategy,
             options: SequenceOptions, rule) -> Memory:
     """One supervisor step: the new memory from the old and the measurements ``m``.
 
-    ``actions`` is the :class:`~adagrasp_drake.grasp_actions.GraspActions` of the grasp, ``rule``
+    ``actions`` is the :class:`~adagrasp_drake.control.grasp_actions.GraspActions` of the grasp, ``rule``
     the object's compensation rule. Never raises for what the simulation does: an unreachable
     arm goal or a timeout ends in ``failed`` with a reason.
     """

@@ -25,7 +25,7 @@ from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from adagrasp_drake import hand
+from adagrasp_drake.robot import hand
 
 FINGER_FIELDS = (("in_contact", 1), ("p_FC", 3), ("n_F", 3), ("f_F", 3), ("normal_force", 1),
                  ("total_force", 1), ("other_force", 1))

@@ -1,0 +1,303 @@
+"""A campaign's report, read from its results store: success rates, estimation errors, timing.
+
+:func:`summarize` counts the stored trials per object x range x strategy (every stored trial
+counts; one that did not finish, ``error``/``timeout``/``crashed``, is a failure and is also
+counted apart), and gathers:
+
+* the success rate per cell, per range and strategy, and per strategy overall;
+* the estimation error of the trials that estimated (``adaptive``): each component's first
+  estimate (the pre-grasp's, before any compensation; a non-rotating body's position comes from its
+  second pre-grasp, after the arm has turned it) against the true error, position
+  ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
+* the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
+* the mean simulated and wall-clock duration of a finished trial per strategy;
+* the failed trials, each with the ``adagrasp replay`` command that re-runs it;
+* the runs of the campaign, each with the manifest of what ran it (code, libraries, machine,
+  the campaign's identity) and any allowed change of identity.
+
+:func:`write_report` writes it as CSV and Markdown, and a PNG bar chart in the manner of the
+paper's Figure 23 (one panel per range, the objects along x, one bar per strategy).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections import Counter, defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from adagrasp_drake import objects
+from adagrasp_drake.campaign.plan import CampaignConfig, plan_trials
+from adagrasp_drake.files import write_atomically
+from adagrasp_drake.manifest import describe
+from adagrasp_drake.campaign.store import RunRecord, TrialRow
+
+RANGE_ORDER = ("small", "medium", "large")
+"""The default ranges' order; other names follow in order of appearance."""
+
+
+@dataclass
+class Cell:
+    """The trials of one (object, range, strategy)."""
+
+    trials: int = 0
+    successes: int = 0
+    unfinished: int = 0
+
+    def add(self, row: TrialRow) -> None:
+        self.trials += 1
+        self.successes += row.success
+        self.unfinished += row.status != "done"
+
+    @property
+    def rate(self) -> float:
+        return self.successes / self.trials if self.trials else math.nan
+
+
+@dataclass
+class ErrorStats:
+    """Estimation errors of one shape: position (mm) and angle (deg) samples."""
+
+    position_mm: list[float] = field(default_factory=list)
+    angle_deg: list[float] = field(default_factory=list)
+
+
+@dataclass
+class Summary:
+    """Everything the report shows (see the module docstring)."""
+
+    objects: list[str]
+    ranges: list[str]
+    strategies: list[str]
+    cells: dict[tuple[str, str, str], Cell]
+    estimation: dict[str, ErrorStats]
+    compensation: dict[str, Counter]
+    reasons: dict[str, Counter]
+    sim_time_s: dict[str, list[float]]
+    wall_time_s: dict[str, list[float]]
+    planned: int | None = None
+    failed: list[tuple[str, str]] = field(default_factory=list)
+    runs: list[RunRecord] = field(default_factory=list)
+    store: str = "STORE"
+
+    def total(self, *, object: str | None = None, error_range: str | None = None,
+              strategy: str | None = None) -> Cell:
+        """The trials of every cell matching the given keys, added up."""
+        out = Cell()
+        for (o, r, s), cell in self.cells.items():
+            if object in (None, o) and error_range in (None, r) and strategy in (None, s):
+                out.trials += cell.trials
+                out.successes += cell.successes
+                out.unfinished += cell.unfinished
+        return out
+
+
+def _ordered(names) -> list[str]:
+    seen = list(dict.fromkeys(names))
+    return sorted(seen, key=lambda n: (RANGE_ORDER.index(n) if n in RANGE_ORDER else 99,
+                                       seen.index(n)))
+
+
+def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
+              runs: list[RunRecord] = (), store: str = "STORE") -> Summary:
+    """The :class:`Summary` of a campaign's stored trials; with the campaign's ``config``, in
+    its order of objects and strategies, and with the number of trials it plans; with the
+    store's ``runs`` (their manifests) and its path ``store`` (for the replay commands)."""
+    cells: dict[tuple[str, str, str], Cell] = defaultdict(Cell)
+    estimation: dict[str, ErrorStats] = defaultdict(ErrorStats)
+    compensation: dict[str, Counter] = defaultdict(Counter)
+    reasons: dict[str, Counter] = defaultdict(Counter)
+    sim_time: dict[str, list[float]] = defaultdict(list)
+    wall_time: dict[str, list[float]] = defaultdict(list)
+    failed = []
+    for row in rows:
+        cells[row.object, row.error_range, row.strategy].add(row)
+        if not row.success:
+            reasons[row.strategy][row.failure_reason or "unknown"] += 1
+            failed.append((row.key, row.failure_reason or "unknown"))
+        if row.status != "done":
+            continue
+        sim_time[row.strategy].append(row.sim_time_s)
+        wall_time[row.strategy].append(row.wall_time_s)
+        result = row.result
+        if row.strategy == "adaptive":
+            compensation[row.error_range][result["compensation"]] += 1
+        if result.get("estimates"):
+            _add_estimate(estimation[_shape(row.object)], first_estimate(result["estimates"]),
+                          result["true_error"], objects.get(row.object).rotating)
+    names = list(dict.fromkeys(row.object for row in rows))
+    strategies = list(dict.fromkeys(row.strategy for row in rows))
+    planned = None
+    if config is not None:
+        names = [n for n in config.objects if n in names]
+        strategies = [s for s in config.strategies if s in strategies]
+        planned = len(plan_trials(config))
+    return Summary(objects=names, ranges=_ordered(r.error_range for r in rows),
+                   strategies=strategies, cells=dict(cells), estimation=dict(estimation),
+                   compensation=dict(compensation), reasons=dict(reasons),
+                   sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned,
+                   failed=failed, runs=list(runs), store=store)
+
+
+def _shape(name: str) -> str:
+    return type(objects.get(name)).__name__.lower()
+
+
+def first_estimate(estimates: list[dict]) -> dict:
+    """Each component (``dx_mm``, ``dy_mm``, ``dtheta_deg``) from the first of a trial's
+    ``estimates`` that determined it (None if none did)."""
+    return {key: next((e[key] for e in estimates if e[key] is not None), None)
+            for key in ("dx_mm", "dy_mm", "dtheta_deg")}
+
+
+def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, rotating: bool) -> None:
+    if estimate["dx_mm"] is not None and estimate["dy_mm"] is not None:
+        stats.position_mm.append(math.hypot(estimate["dx_mm"] - truth["dx_mm"],
+                                            estimate["dy_mm"] - truth["dy_mm"]))
+    if estimate["dtheta_deg"] is not None and not rotating:
+        stats.angle_deg.append(abs(estimate["dtheta_deg"] - truth["dtheta_deg"]))
+
+
+def _percent(cell: Cell) -> str:
+    if not cell.trials:
+        return "-"
+    return f"{cell.successes}/{cell.trials} ({100.0 * cell.rate:.0f}%)"
+
+
+def _stats(values: list[float]) -> tuple[str, str]:
+    if not values:
+        return "-", "-"
+    return f"{sum(values) / len(values):.2f}", f"{max(values):.2f}"
+
+
+def success_table(summary: Summary) -> list[list[str]]:
+    """Rows (header first): object, range, then each strategy's successes/trials (rate); the
+    per-range totals and the overall total at the end."""
+    rows = [["object", "range", *summary.strategies]]
+    for name in summary.objects:
+        for band in summary.ranges:
+            if any((name, band, s) in summary.cells for s in summary.strategies):
+                rows.append([name, band, *(_percent(summary.total(object=name, error_range=band,
+                                                                  strategy=s))
+                                           for s in summary.strategies)])
+    for band in summary.ranges:
+        rows.append(["all", band, *(_percent(summary.total(error_range=band, strategy=s))
+                                    for s in summary.strategies)])
+    rows.append(["all", "all", *(_percent(summary.total(strategy=s))
+                                 for s in summary.strategies)])
+    return rows
+
+
+def markdown(summary: Summary) -> str:
+    """The whole report as Markdown."""
+    stored = summary.total().trials
+    of = "" if summary.planned is None else f" of the {summary.planned} planned"
+    out = ["# Campaign report", "", f"{stored} trials stored{of}.", "",
+           "## Success rate (successes/trials)", ""]
+    out += _md_table(success_table(summary))
+    unfinished = summary.total().unfinished
+    out += ["", f"Trials that did not finish (error, timeout, crash; counted as failures): "
+                f"{unfinished}.", "", "## Estimation error (first estimate of each component vs truth)", ""]
+    rows = [["shape", "estimates", "position mean mm", "position max mm", "angle mean deg",
+             "angle max deg"]]
+    for shape, stats in sorted(summary.estimation.items()):
+        rows.append([shape, str(max(len(stats.position_mm), len(stats.angle_deg))),
+                     *_stats(stats.position_mm), *_stats(stats.angle_deg)])
+    out += _md_table(rows)
+    out += ["", "## Compensation chosen (adaptive)", ""]
+    rows = [["range", "none", "finger", "arm"]]
+    for band in summary.ranges:
+        counts = summary.compensation.get(band, Counter())
+        rows.append([band, *(str(counts.get(k, 0)) for k in ("none", "finger", "arm"))])
+    out += _md_table(rows)
+    out += ["", "## Failure reasons", ""]
+    rows = [["strategy", "reasons"]]
+    for strategy in summary.strategies:
+        counts = summary.reasons.get(strategy, Counter())
+        rows.append([strategy, ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "-"])
+    out += _md_table(rows)
+    out += ["", "## Duration of a finished trial", ""]
+    rows = [["strategy", "trials", "mean simulated s", "mean wall s"]]
+    for strategy in summary.strategies:
+        sim, wall = summary.sim_time_s.get(strategy, []), summary.wall_time_s.get(strategy, [])
+        rows.append([strategy, str(len(sim)), _stats(sim)[0], _stats(wall)[0]])
+    out += _md_table(rows)
+    out += ["", "## Failed trials", ""]
+    out += [f"- {key} ({reason}): `adagrasp replay {summary.store} {key}`"
+            for key, reason in summary.failed] or ["None."]
+    out += ["", "## Runs (what ran the campaign)", ""]
+    for run in summary.runs:
+        out += [f"- {run.started_at}: " + "; ".join(describe(run.manifest))]
+        if run.note:
+            out += [f"  - note: {run.note}"]
+    if not summary.runs:
+        out += ["No run recorded (a store written before manifests were kept)."]
+    return "\n".join(out) + "\n"
+
+
+def _md_table(rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
+    return lines + ["| " + " | ".join(row) + " |" for row in rows[1:]]
+
+
+def csv_text(summary: Summary) -> str:
+    """One line per (object, range, strategy) cell, then the totals (object or range ``all``)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["object", "shape", "range", "strategy", "trials", "successes",
+                     "success_rate", "unfinished"])
+    keys = [(o, r) for o in summary.objects for r in summary.ranges]
+    keys += [("all", r) for r in summary.ranges] + [("all", "all")]
+    for name, band in keys:
+        for strategy in summary.strategies:
+            cell = summary.total(object=None if name == "all" else name,
+                                 error_range=None if band == "all" else band, strategy=strategy)
+            if cell.trials:
+                writer.writerow([name, "all" if name == "all" else _shape(name), band, strategy,
+                                 cell.trials, cell.successes, f"{cell.rate:.4f}", cell.unfinished])
+    return buffer.getvalue()
+
+
+def figure_png(summary: Summary) -> bytes:
+    """The bar chart: one panel per range, success rate (%) per object, a bar per strategy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(summary.ranges)
+    fig, axes = plt.subplots(n, 1, figsize=(max(6.0, 0.7 * len(summary.objects) + 2), 2.6 * n),
+                             sharex=True, squeeze=False)
+    width = 0.8 / max(len(summary.strategies), 1)
+    for ax, band in zip(axes[:, 0], summary.ranges):
+        for k, strategy in enumerate(summary.strategies):
+            rates = [100.0 * summary.total(object=o, error_range=band, strategy=strategy).rate
+                     for o in summary.objects]
+            xs = [i + (k - (len(summary.strategies) - 1) / 2) * width
+                  for i in range(len(summary.objects))]
+            ax.bar(xs, [0.0 if math.isnan(r) else r for r in rates], width, label=strategy)
+        ax.set_ylim(0, 105)
+        ax.set_ylabel("success %")
+        ax.set_title(f"{band} pose error", fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8, frameon=False)
+    axes[-1, 0].set_xticks(range(len(summary.objects)))
+    axes[-1, 0].set_xticklabels(summary.objects, rotation=45, ha="right", fontsize=8)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.12 / n))
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110)
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def write_report(summary: Summary, folder: str | Path, stem: str) -> tuple[Path, Path, Path]:
+    """Write ``stem.csv``, ``stem.md`` and ``stem.png`` into ``folder`` (all or none)."""
+    folder = Path(folder)
+    files = {folder / f"{stem}.csv": csv_text(summary).encode(),
+             folder / f"{stem}.md": markdown(summary).encode(),
+             folder / f"{stem}.png": figure_png(summary)}
+    write_atomically(files)
+    return tuple(files)

@@ -1,0 +1,7 @@
+"""``python -m adagrasp_drake.objects DIRECTORY`` writes the catalog's model files there."""
+
+import sys
+
+from adagrasp_drake.objects.shapes import main
+
+sys.exit(main())

@@ -1,0 +1,350 @@
+"""A grasp trial's scenario: a typed dataclass, read from YAML with ``yaml_load_typed``.
+
+The object, its true pose error (mm, degrees), the strategy, the controllers' gains and forces, the
+tactile sensor's thresholds and noise, the phases' timing, the seed, the plant settings and the
+injected faults (all off by default). Every
+field has a default, so a scenario file names only what differs; an unknown key, a value of the
+wrong type, NaN or a value outside its range raises ``ValueError`` naming the field
+(``controller.contact_force_n``) and the allowed range. Units are in the field names (mm, deg, s,
+N); :class:`Scenario` converts to SI where the systems are built.
+
+No ``from __future__ import annotations`` here: ``yaml_load_typed`` needs the real types.
+"""
+
+import math
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from pathlib import Path
+from typing import get_args, get_origin
+
+import yaml
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
+from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig
+
+STRATEGIES = ("impedance", "force_coordination", "adaptive")
+"""``impedance``: fingers go under Cartesian impedance straight to their planned contacts, no
+state-function switching, estimation or compensation; ``force_coordination``: the state-function
+pre-grasp (each finger stops and holds a small force on touch), no estimation or compensation;
+``adaptive``: the whole method, with tactile estimation and hierarchical compensation."""
+
+
+@dataclass
+class PlantOptions:
+    """The MultibodyPlant and where things stand: :class:`~adagrasp_drake.sim.scene.SceneConfig`'s
+    fields and defaults, except the time step.
+
+    ``time_step`` defaults to 2 ms, twice the scene's default: three of the paper experiments
+    (the sphere at (15, -10) mm, the cylinder, the block) gave the same outcomes and estimates
+    within 0.1 mm at 1 and 2 ms, at half the cost."""
+
+    time_step: float = 0.002
+    discrete_contact_approximation: str = SceneConfig.discrete_contact_approximation
+    contact_model: str = SceneConfig.contact_model
+    table_xyz_mm: list[float] = field(default_factory=lambda: SceneConfig().table_xyz_mm)
+    object_xy_mm: list[float] = field(default_factory=lambda: SceneConfig().object_xy_mm)
+    object_yaw_deg: float = SceneConfig.object_yaw_deg
+
+
+@dataclass
+class ControllerOptions:
+    """The hybrid finger controller: rate, impedance, force loop, touch thresholds and the
+    forces of the pre-grasp and the grasp.
+
+    ``grasp_force_scale`` multiplies the planned grasp forces ``F_g,i`` (which already hold twice
+    the weight); each is then at least ``min_grasp_force_n`` and at most the fingertip limit.
+    ``lead_speed_mm_s`` is the fingers' speed from the open hand to the start of their approach
+    lines (touches are detected there too) and back in a retraction, ``approach_speed_mm_s``
+    along the lines.
+    """
+
+    period_s: float = 0.002
+    stiffness_n_m: float = ControlGains.stiffness
+    damping_ns_m: float = ControlGains.damping
+    mass_kg: float = ControlGains.mass
+    force_ki_1_s: float = ControlGains.force_ki
+    on_force_n: float = ControlGains.on_force
+    off_force_n: float = ControlGains.off_force
+    debounce_samples: int = ControlGains.debounce
+    contact_force_n: float = 0.1
+    approach_speed_mm_s: float = 4.0
+    lead_speed_mm_s: float = 25.0
+    overtravel_mm: float = 30.0
+    grasp_force_scale: float = 1.5
+    min_grasp_force_n: float = 1.0
+    grasp_time_s: float = ControlGains.grasp_time
+
+    def gains(self) -> ControlGains:
+        """The :class:`ControlGains` these options give."""
+        return ControlGains(stiffness=self.stiffness_n_m, damping=self.damping_ns_m,
+                            mass=self.mass_kg, force_ki=self.force_ki_1_s,
+                            on_force=self.on_force_n, off_force=self.off_force_n,
+                            debounce=self.debounce_samples, grasp_time=self.grasp_time_s)
+
+
+@dataclass
+class TactileOptions:
+    """The fingertip sensor: sample period, touch threshold and Gaussian noise, and the
+    joint-encoder noise the estimator's kinematics see.
+
+    ``location_sigma_mm`` moves each reported contact point along the skin, ``force_sigma_n`` is
+    added to each reported force (a fingertip touching nothing reads zero); both are drawn from
+    a generator seeded by the scenario's ``seed`` and the sample's number, so a trial repeats
+    exactly."""
+
+    period_s: float = 0.002
+    on_threshold_n: float = 0.02
+    location_sigma_mm: float = 0.0
+    force_sigma_n: float = 0.0
+    encoder_sigma_rad: float = 0.0
+
+
+@dataclass
+class SequenceOptions:
+    """The supervisor's phases: motions, dwell times and timeouts (s).
+
+    The arm starts with the palm ``approach_height_mm`` above its pre-grasp pose and the hand
+    open. The palm moves at a mean ``palm_speed_mm_s`` (approach, compensation, lift). After the
+    grasp the arm lifts the palm ``lift_mm``, holds ``hold_s``, then shakes it ``shake_mm``
+    sideways and back at a mean ``shake_speed_mm_s``; the object must stay in the hand.
+    ``settle_s``: how long every finger's state must stay unchanged before the pre-grasp counts
+    as complete. ``max_arm_compensations`` bounds the move-the-arm-and-grasp-again loop.
+    """
+
+    approach_height_mm: float = 60.0
+    palm_speed_mm_s: float = 60.0
+    lift_mm: float = 100.0
+    hold_s: float = 1.0
+    shake_mm: float = 20.0
+    shake_speed_mm_s: float = 150.0
+    settle_s: float = 0.1
+    grasp_settle_s: float = 0.5
+    max_arm_compensations: int = 2
+    approach_timeout_s: float = 5.0
+    pregrasp_timeout_s: float = 12.0
+    estimate_timeout_s: float = 0.5
+    retract_timeout_s: float = 3.0
+    arm_compensation_timeout_s: float = 5.0
+    grasp_timeout_s: float = 3.0
+    lift_timeout_s: float = 5.0
+    shake_timeout_s: float = 3.0
+
+
+@dataclass
+class FaultOptions:
+    """Faults injected into the simulated hardware and object; the strategy is not told of them.
+
+    ``dead_sensor_fingers``: fingers (of ``thumb, index, middle, ring, little``) whose tactile
+    sensor never reports anything (no contact, no force) although the fingertip really touches.
+    ``stuck_fingers``: fingers whose actuators hold the open hand whatever the controller
+    commands. ``friction_scale``: every contact of the object (fingertips, table) has this many
+    times the friction coefficient the object model states (and the planner and the quality
+    module assume). ``mass_scale``: the object's real mass and inertia are this many times the
+    model's (the planned grasp forces stay those of the model's weight).
+    """
+
+    dead_sensor_fingers: list[str] = field(default_factory=list)
+    stuck_fingers: list[str] = field(default_factory=list)
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+
+
+@dataclass
+class Scenario:
+    """One grasp trial (see the module docstring)."""
+
+    object: str = "sphere_d72"
+    pose_error: PoseErrorConfig = field(default_factory=PoseErrorConfig)
+    strategy: str = "adaptive"
+    seed: int = 0
+    plant: PlantOptions = field(default_factory=PlantOptions)
+    controller: ControllerOptions = field(default_factory=ControllerOptions)
+    tactile: TactileOptions = field(default_factory=TactileOptions)
+    sequence: SequenceOptions = field(default_factory=SequenceOptions)
+    faults: FaultOptions = field(default_factory=FaultOptions)
+
+    def scene_config(self) -> SceneConfig:
+        """The plant's :class:`SceneConfig` (validated with the rest by :meth:`validate`)."""
+        p = self.plant
+        return SceneConfig(object=self.object, pose_error=self.pose_error, time_step=p.time_step,
+                           discrete_contact_approximation=p.discrete_contact_approximation,
+                           contact_model=p.contact_model, table_xyz_mm=list(p.table_xyz_mm),
+                           object_xy_mm=list(p.object_xy_mm), object_yaw_deg=p.object_yaw_deg)
+
+    def validate(self) -> "Scenario":
+        """Check every field; return self, or raise ValueError naming the field and its range."""
+        _check_types(asdict(self), Scenario, "")
+        if self.strategy not in STRATEGIES:
+            raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got "
+                             f"{self.strategy!r}")
+        if not 0 <= self.seed < 2**32:
+            raise ValueError(f"seed must be an integer in [0, 2^32), got {self.seed!r}")
+        for path, value in _numbers(self):
+            low, high, unit = _RANGES.get(path, (0.0, math.inf, ""))
+            if not math.isfinite(value) or not low <= value <= high:
+                where = f" in [{low:g}, {high:g}]" if math.isfinite(low) else ""
+                raise ValueError(f"{path} must be a finite number{where}{unit}, got {value!r}")
+        for name in ("dead_sensor_fingers", "stuck_fingers"):
+            _check_fingers(f"faults.{name}", getattr(self.faults, name))
+        c = self.controller
+        if c.off_force_n >= c.on_force_n:
+            raise ValueError(f"controller.off_force_n ({c.off_force_n:g} N) must be below "
+                             f"controller.on_force_n ({c.on_force_n:g} N)")
+        try:
+            self.scene_config().validated()
+        except ValueError as error:
+            raise ValueError(_qualified(str(error))) from None
+        try:
+            self.controller.gains()
+        except ValueError as error:
+            raise ValueError(f"controller: {error}") from None
+        return self
+
+
+_RANGES = {
+    "pose_error.dx_mm": (-math.inf, math.inf, " mm"),
+    "pose_error.dy_mm": (-math.inf, math.inf, " mm"),
+    "pose_error.dtheta_deg": (-math.inf, math.inf, " deg"),
+    "plant.time_step": (1e-5, 0.005, " s"),
+    "plant.table_xyz_mm": (-2000.0, 2000.0, " mm"),
+    "plant.object_xy_mm": (-300.0, 300.0, " mm"),
+    "plant.object_yaw_deg": (-180.0, 180.0, " deg"),
+    "controller.period_s": (1e-4, 0.02, " s"),
+    "controller.stiffness_n_m": (1.0, 1e5, " N/m"),
+    "controller.damping_ns_m": (1e-3, 1e4, " N·s/m"),
+    "controller.mass_kg": (1e-3, 10.0, " kg"),
+    "controller.force_ki_1_s": (1e-3, 1e3, " 1/s"),
+    "controller.on_force_n": (1e-3, 5.0, " N"),
+    "controller.off_force_n": (1e-4, 5.0, " N"),
+    "controller.debounce_samples": (1, 100, ""),
+    "controller.contact_force_n": (0.01, 2.0, " N"),
+    "controller.approach_speed_mm_s": (0.5, 50.0, " mm/s"),
+    "controller.lead_speed_mm_s": (0.5, 100.0, " mm/s"),
+    "controller.overtravel_mm": (1.0, 50.0, " mm"),
+    "controller.grasp_force_scale": (0.1, 10.0, ""),
+    "controller.min_grasp_force_n": (0.0, MAX_FINGERTIP_FORCE, " N"),
+    "controller.grasp_time_s": (0.01, 5.0, " s"),
+    "tactile.period_s": (1e-4, 0.02, " s"),
+    "tactile.on_threshold_n": (0.0, 5.0, " N"),
+    "tactile.location_sigma_mm": (0.0, 20.0, " mm"),
+    "tactile.force_sigma_n": (0.0, 5.0, " N"),
+    "tactile.encoder_sigma_rad": (0.0, 0.1, " rad"),
+    "sequence.approach_height_mm": (0.0, 300.0, " mm"),
+    "sequence.palm_speed_mm_s": (1.0, 500.0, " mm/s"),
+    "sequence.shake_speed_mm_s": (1.0, 1000.0, " mm/s"),
+    "sequence.lift_mm": (1.0, 300.0, " mm"),
+    "sequence.hold_s": (0.0, 60.0, " s"),
+    "sequence.shake_mm": (0.0, 100.0, " mm"),
+    "sequence.settle_s": (0.0, 5.0, " s"),
+    "sequence.grasp_settle_s": (0.0, 10.0, " s"),
+    "sequence.max_arm_compensations": (0, 5, ""),
+    "faults.friction_scale": (0.05, 1.0, ""),
+    "faults.mass_scale": (1.0, 20.0, ""),
+}
+"""Allowed (low, high, unit) per field; timeouts default to (0.01, 600) s; others [0, inf)."""
+for _name in ("approach", "pregrasp", "estimate", "retract", "arm_compensation",
+              "grasp", "lift", "shake"):
+    _RANGES[f"sequence.{_name}_timeout_s"] = (0.01, 600.0, " s")
+
+
+def _check_fingers(path: str, names: list[str]) -> None:
+    """Raise ValueError unless ``names`` are distinct finger names of ``hand.FINGERS``."""
+    for name in names:
+        if name not in hand.FINGERS:
+            raise ValueError(f"{path} must list fingers of {', '.join(hand.FINGERS)}, got "
+                             f"{name!r}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"{path} names a finger twice: {names!r}")
+
+
+def _is_number(value, kind) -> bool:
+    """Whether ``value`` is of the declared number type ``kind`` (float takes ints; no bools)."""
+    if isinstance(value, bool):
+        return False
+    return isinstance(value, int) if kind is int else isinstance(value, (int, float))
+
+
+def _numbers(config, prefix: str = ""):
+    """(dotted path, value) of every number in a (nested) dataclass whose types
+    :func:`_check_types` has passed; lists of numbers give one per item; the seed is left out."""
+    for f in fields(config):
+        value = getattr(config, f.name)
+        path = f"{prefix}{f.name}"
+        if is_dataclass(value):
+            yield from _numbers(value, path + ".")
+        elif f.type == list[float]:
+            yield from ((path, item) for item in value)
+        elif f.type in (int, float) and path != "seed":
+            yield path, value
+
+
+def _check_types(data, schema, prefix: str, root: str = "the scenario") -> None:
+    """Raise ValueError naming the first key of ``data`` (parsed YAML, or a dataclass as
+    ``dataclasses.asdict`` gives it) that ``schema`` (a dataclass) does not have, or whose value is
+    not of the field's type; ``root`` names the whole of ``data`` in messages."""
+    where = prefix.rstrip(".") or root
+    if not isinstance(data, dict):
+        raise ValueError(f"{where} must be a mapping (dict) of keys to values, got "
+                         f"{type(data).__name__} {data!r}")
+    known = {f.name: f.type for f in fields(schema)}
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if key not in known:
+            raise ValueError(f"unknown key {path}; {where} takes {', '.join(known)}")
+        kind = known[key]
+        if is_dataclass(kind):
+            _check_types(value, kind, path + ".")
+        elif kind == list[float]:
+            if not isinstance(value, list) or not all(_is_number(v, float) for v in value):
+                raise ValueError(f"{path} must be a list of numbers (float), got "
+                                 f"{type(value).__name__} {value!r}")
+        elif kind == list[str]:
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{path} must be a list of names (str), got "
+                                 f"{type(value).__name__} {value!r}")
+        elif get_origin(kind) is list and is_dataclass(get_args(kind)[0]):
+            if not isinstance(value, list):
+                raise ValueError(f"{path} must be a list of mappings, got "
+                                 f"{type(value).__name__} {value!r}")
+            for i, item in enumerate(value):
+                _check_types(item, get_args(kind)[0], f"{path}[{i}].")
+        elif kind in (int, float) and not _is_number(value, kind):
+            raise ValueError(f"{path} must be {'an integer (int)' if kind is int else 'a number (float)'}, "
+                             f"got {type(value).__name__} {value!r}")
+        elif kind is str and not isinstance(value, str):
+            raise ValueError(f"{path} must be a string (str), got {type(value).__name__} "
+                             f"{value!r}")
+
+
+def _qualified(message: str) -> str:
+    """A SceneConfig message with the field's path in the scenario."""
+    for name in ("time_step", "discrete_contact_approximation", "contact_model", "table_xyz_mm",
+                 "object_xy_mm", "object_yaw_deg"):
+        if message.startswith(name):
+            return f"plant.{message}"
+    return message
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """A validated :class:`Scenario` from a YAML file (an empty file gives the defaults). Raises
+    ValueError naming the file and the field for a missing or unreadable file, malformed YAML,
+    an unknown key, a wrong type or a value out of range."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    path = Path(path)
+    if not path.is_file():
+        what = "is a folder, not a file" if path.is_dir() else "does not exist"
+        raise ValueError(f"scenario file {str(path)!r} {what}")
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = yaml.safe_load(text) if text.strip() else {}
+        _check_types(data, Scenario, "")
+        scenario = yaml_load_typed(schema=Scenario, data=text) if data else Scenario()
+    except (RuntimeError, ValueError, TypeError, AssertionError, UnicodeDecodeError,
+            yaml.YAMLError) as error:
+        message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(f"scenario file {str(path)!r}: {message}") from None
+    try:
+        return scenario.validate()
+    except ValueError as error:
+        raise ValueError(f"scenario file {str(path)!r}: {error}") from None
