@@ -16,9 +16,12 @@ import sys
 import time
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from adagrasp_drake import objects
-from adagrasp_drake.robot.arm_ik import ArmIKError
-from adagrasp_drake.sim.scene import SceneConfig
+
+if TYPE_CHECKING:  # imported where used: `adagrasp --help` loads no Drake
+    from adagrasp_drake.sim.scene import SceneConfig
 
 
 class UsageError(ValueError):
@@ -28,6 +31,8 @@ class UsageError(ValueError):
 def load_scene_config(path: str | Path) -> SceneConfig:
     """A :class:`SceneConfig` from a YAML file; unknown keys and wrong types raise ``ValueError``."""
     from pydrake.common.yaml import yaml_load_typed
+
+    from adagrasp_drake.sim.scene import SceneConfig
 
     path = Path(path)
     if not path.is_file():
@@ -49,6 +54,8 @@ def _override_object_and_error(config, args: argparse.Namespace) -> None:
 
 
 def _scene_config(args: argparse.Namespace) -> SceneConfig:
+    from adagrasp_drake.sim.scene import SceneConfig
+
     config = load_scene_config(args.scenario) if args.scenario else SceneConfig()
     _override_object_and_error(config, args)
     if args.time_step is not None:
@@ -518,7 +525,11 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         print(f"adagrasp: error: {error}", file=sys.stderr)
         return 2
-    except ArmIKError as error:
+    except RuntimeError as error:
+        from adagrasp_drake.robot.arm_ik import ArmIKError
+
+        if not isinstance(error, ArmIKError):
+            raise
         print(f"adagrasp: {error}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
