@@ -59,7 +59,7 @@ def _scene_config(args: argparse.Namespace) -> SceneConfig:
     config = load_scene_config(args.scenario) if args.scenario else SceneConfig()
     _override_object_and_error(config, args)
     if args.time_step is not None:
-        config.time_step = args.time_step
+        config.plant.time_step = args.time_step
     config.validated()
     return config
 

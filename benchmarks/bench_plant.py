@@ -10,7 +10,7 @@ import time
 
 from pydrake.systems.analysis import Simulator
 
-from adagrasp_drake.sim.scene import SceneConfig
+from adagrasp_drake.sim.scene import SceneConfig, plant_config
 from adagrasp_drake.sim.show import build_holding_scene
 
 SIMULATED_S = 2.0
@@ -19,7 +19,7 @@ SIMULATED_S = 2.0
 def measure(name: str, time_step: float) -> tuple[float, float]:
     """Build time and simulation wall time (s) for one object and time step."""
     start = time.perf_counter()
-    held = build_holding_scene(SceneConfig(object=name, time_step=time_step))
+    held = build_holding_scene(SceneConfig(object=name, plant=plant_config(time_step)))
     simulator = Simulator(held.diagram)
     simulator.Initialize()
     built = time.perf_counter()

@@ -14,7 +14,8 @@ ORIENTATIONS = ((0.0, 0.0, 0.0), (0.3, 0.7, 0.2), (1.1, 0.2, 2.0))
 def main() -> None:
     print(f"{'solver':<8} " + " ".join(f"{'rpy ' + str(rpy):>22}" for rpy in ORIENTATIONS))
     for approximation in CONTACT_APPROXIMATIONS:
-        config = SceneConfig(object="sphere_d72", discrete_contact_approximation=approximation)
+        config = SceneConfig(object="sphere_d72")
+        config.plant.discrete_contact_approximation = approximation
         drifts = [rest_drift(config, rpy=rpy, duration_s=2.0).horizontal for rpy in ORIENTATIONS]
         print(f"{approximation:<8} " + " ".join(f"{d * 1000:>19.3f} mm" for d in drifts))
 

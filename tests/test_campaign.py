@@ -306,7 +306,7 @@ def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_pat
 
 @pytest.mark.slow
 def test_every_stored_trial_keeps_its_scenario_and_the_manifest_of_what_ran_it(uninterrupted):
-    from dataclasses import asdict
+    from adagrasp_drake.sim.config_data import plain_data
 
     from adagrasp_drake.sim.identity import campaign_identity, digest
     from adagrasp_drake.manifest import run_manifest
@@ -319,7 +319,7 @@ def test_every_stored_trial_keeps_its_scenario_and_the_manifest_of_what_ran_it(u
     assert len(runs) == 1 and runs[0].manifest == run_manifest(stored_identity)
     here = run_manifest()
     for row in rows:
-        assert row.scenario == asdict(planned[row.key].scenario)
+        assert row.scenario == plain_data(planned[row.key].scenario)
         manifest = row.result["manifest"]
         assert manifest["identity"]["scenario"] == digest(row.scenario)
         for name in ("package", "git", "python", "drake", "numpy", "scipy", "cpu", "platform"):

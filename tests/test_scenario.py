@@ -7,7 +7,9 @@ that raise :class:`SimulationStarted`, so a case that slips past validation fail
 milliseconds instead of running a 20 s trial.
 """
 
+import copy
 import dataclasses
+import json
 import math
 import re
 from pathlib import Path
@@ -15,6 +17,8 @@ from pathlib import Path
 import pytest
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 import adagrasp_drake.sim.diagram
 import adagrasp_drake.sim.plotting
@@ -27,12 +31,16 @@ from adagrasp_drake.sim.scenario import (
     STRATEGIES,
     ControllerOptions,
     FaultOptions,
-    PlantOptions,
+    PLANT_TIME_STEP,
     Scenario,
+    SequenceOptions,
     _numbers,
     load_scenario,
+    scenario_from_data,
+    upgraded,
 )
-from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig
+from adagrasp_drake.sim.config_data import plain_data
+from adagrasp_drake.sim.scene import LayoutConfig, PoseErrorConfig, SceneConfig
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 PREFIX = "adagrasp: error: "
@@ -91,7 +99,7 @@ MALFORMED = [
     pytest.param("string-for-float", "controller: {contact_force_n: abc}\n",
                  ["contact_force_n"],
                  id="string-for-float"),
-    pytest.param("string-in-float-list", "plant: {table_xyz_mm: [a, 0, 0]}\n",
+    pytest.param("string-in-float-list", "layout: {table_xyz_mm: [a, 0, 0]}\n",
                  ["table_xyz_mm"],
                  id="string-in-float-list"),
     # unknown object / strategy
@@ -125,11 +133,34 @@ MALFORMED = [
     ("contact-approximation", "plant: {discrete_contact_approximation: tamsi}\n",
      ["plant.discrete_contact_approximation", "tamsi"]),
     ("contact-model", "plant: {contact_model: magic}\n", ["plant.contact_model", "magic"]),
-    ("table-xyz-two-numbers", "plant: {table_xyz_mm: [600, 0]}\n",
-     ["plant.table_xyz_mm", "3 finite number"]),
-    ("table-xyz-nan", "plant: {table_xyz_mm: [.nan, 0, 0]}\n", ["plant.table_xyz_mm", "nan"]),
-    ("object-off-table", "plant: {object_xy_mm: [301, 0]}\n", ["plant.object_xy_mm", "300"]),
-    ("object-yaw", "plant: {object_yaw_deg: 200}\n", ["plant.object_yaw_deg", "180"]),
+    ("table-xyz-two-numbers", "layout: {table_xyz_mm: [600, 0]}\n",
+     ["layout.table_xyz_mm", "3 finite number"]),
+    ("table-xyz-nan", "layout: {table_xyz_mm: [.nan, 0, 0]}\n", ["layout.table_xyz_mm", "nan"]),
+    ("object-off-table", "layout: {object_xy_mm: [301, 0]}\n", ["layout.object_xy_mm", "300"]),
+    ("object-yaw", "layout: {object_yaw_deg: 200}\n", ["layout.object_yaw_deg", "180"]),
+    ("layout-under-plant", "plant: {table_xyz_mm: [600, 0, 0]}\n",
+     ["unknown key plant.table_xyz_mm", "moved to layout.table_xyz_mm"]),
+    ("contact-surface", "plant: {contact_surface_representation: quad}\n",
+     ["plant.contact_surface_representation", "polygon, triangle", "quad"]),
+    ("penetration-allowance-zero", "plant: {penetration_allowance: 0}\n",
+     ["plant.penetration_allowance", "[1e-06, 0.1] m"]),
+    ("stiction-negative", "plant: {stiction_tolerance: -1e-4}\n", ["plant.stiction_tolerance"]),
+    ("sampled-ports-a-number", "plant: {use_sampled_output_ports: 1}\n",
+     ["plant.use_sampled_output_ports", "bool", "int"]),
+    ("unknown-plant-field", "plant: {solver: tamsi}\n",
+     ["unknown key plant.solver", "penetration_allowance"]),
+    # simulator
+    ("integration-scheme", "simulator: {integration_scheme: rk4}\n",
+     ["simulator.integration_scheme", "runge_kutta3", "rk4"]),
+    ("start-time", "simulator: {start_time: 2.0}\n", ["simulator.start_time", "[0, 0] s"]),
+    ("realtime-negative", "simulator: {target_realtime_rate: -1}\n",
+     ["simulator.target_realtime_rate"]),
+    ("accuracy-zero", "simulator: {accuracy: 0}\n", ["simulator.accuracy"]),
+    ("unknown-simulator-field", "simulator: {integrator: rk3}\n",
+     ["unknown key simulator.integrator", "integration_scheme"]),
+    # base files
+    ("base-a-number", "base: 5\n", ["base must be a file name (str)", "int"]),
+    ("base-missing", "base: nowhere.yaml\n", ["nowhere.yaml", "(the base of", "does not exist"]),
     # seed
     ("seed-negative", "seed: -1\n", ["seed", "[0, 2^32)", "-1"]),
     ("seed-2-to-the-32", "seed: 4294967296\n", ["seed", "[0, 2^32)"]),
@@ -197,8 +228,8 @@ MALFORMED = [
     ("object-without-value", "object:\n", ["object", "str", "None"]),
     ("empty-object-name", "object: ''\n", ["object", "catalog"]),
     ("unicode-strategy", "strategy: adaptivé\n", ["strategy", "adaptivé"]),
-    ("table-xyz-empty", "plant: {table_xyz_mm: []}\n", ["plant.table_xyz_mm", "3 finite number"]),
-    ("object-xy-one-number", "plant: {object_xy_mm: [5]}\n", ["plant.object_xy_mm"]),
+    ("table-xyz-empty", "layout: {table_xyz_mm: []}\n", ["layout.table_xyz_mm", "3 finite number"]),
+    ("object-xy-one-number", "layout: {object_xy_mm: [5]}\n", ["layout.object_xy_mm"]),
     ("contact-force-extreme", "controller: {contact_force_n: 1.0e+308}\n",
      ["controller.contact_force_n", "[0.01, 2] N", "1e+308"]),
     ("dx-extreme", "pose_error: {dx_mm: -1.0e+300}\n", ["pose_error.dx_mm", "workspace"]),
@@ -459,8 +490,8 @@ def test_validate_rejects_bools_and_non_numbers(path, value):
 
 def test_validate_rejects_a_list_holding_a_non_number():
     scenario = Scenario()
-    scenario.plant.table_xyz_mm = [600.0, "x", 0.0]
-    with pytest.raises(ValueError, match=r"plant\.table_xyz_mm must be a list of numbers"):
+    scenario.layout.table_xyz_mm = [600.0, "x", 0.0]
+    with pytest.raises(ValueError, match=r"layout\.table_xyz_mm must be a list of numbers"):
         scenario.validate()
 
 
@@ -483,31 +514,131 @@ def test_validate_reports_the_control_gains_rule():
         scenario.validate()
 
 
-def test_scene_config_carries_the_plant_fields():
+def test_scene_config_carries_the_plant_and_layout_as_copies():
     scenario = Scenario(object="cuboid_40x60x200",
                         pose_error=PoseErrorConfig(dx_mm=3.0, dy_mm=-4.0, dtheta_deg=10.0),
-                        plant=PlantOptions(time_step=0.0015,
-                                           discrete_contact_approximation="lagged",
-                                           contact_model="point", table_xyz_mm=[550.0, 10.0, -5.0],
-                                           object_xy_mm=[20.0, -30.0], object_yaw_deg=45.0))
+                        plant=MultibodyPlantConfig(time_step=0.0015,
+                                                   discrete_contact_approximation="lagged",
+                                                   contact_model="point"),
+                        layout=LayoutConfig(table_xyz_mm=[550.0, 10.0, -5.0],
+                                            object_xy_mm=[20.0, -30.0], object_yaw_deg=45.0))
     config = scenario.scene_config()
     assert isinstance(config, SceneConfig)
     # exact: scene_config() copies the fields
     assert config == SceneConfig(object="cuboid_40x60x200",
-                                 pose_error=PoseErrorConfig(3.0, -4.0, 10.0), time_step=0.0015,
-                                 discrete_contact_approximation="lagged", contact_model="point",
-                                 table_xyz_mm=[550.0, 10.0, -5.0], object_xy_mm=[20.0, -30.0],
-                                 object_yaw_deg=45.0)
-    assert config.table_xyz_mm is not scenario.plant.table_xyz_mm
-    assert config.object_xy_mm is not scenario.plant.object_xy_mm
+                                 pose_error=PoseErrorConfig(3.0, -4.0, 10.0),
+                                 plant=copy.deepcopy(scenario.plant),
+                                 layout=LayoutConfig([550.0, 10.0, -5.0], [20.0, -30.0], 45.0))
+    assert config.plant is not scenario.plant and config.layout is not scenario.layout
+    assert config.layout.table_xyz_mm is not scenario.layout.table_xyz_mm
+    config.plant.time_step = 0.001
+    assert scenario.plant.time_step == 0.0015
     obj, error = config.validated()
     assert obj.name == "cuboid_40x60x200"
     assert error.dx == pytest.approx(0.003) and error.dtheta == pytest.approx(math.radians(10))
 
 
 def test_scene_config_uses_the_scenario_time_step_not_the_scene_default():
-    assert Scenario().scene_config().time_step == PlantOptions().time_step == 0.002
-    assert SceneConfig().time_step == 0.001
+    assert Scenario().scene_config().plant.time_step == PLANT_TIME_STEP == 0.002
+    assert SceneConfig().plant.time_step == 0.001
+
+
+def test_the_plant_is_drakes_config_with_this_packages_settings():
+    plant = Scenario().plant
+    assert isinstance(plant, MultibodyPlantConfig)
+    assert (plant.discrete_contact_approximation, plant.contact_model) == \
+        ("sap", "hydroelastic_with_fallback")
+    assert plant.use_sampled_output_ports is False
+    assert isinstance(Scenario().simulator, SimulatorConfig)
+
+
+def test_equality_compares_drakes_structs_by_their_fields():
+    assert Scenario() == Scenario()
+    other = Scenario()
+    other.plant.penetration_allowance = 0.002
+    assert other != Scenario()
+    other = Scenario()
+    other.simulator.target_realtime_rate = 1.0
+    assert other != Scenario()
+
+
+def test_every_drake_plant_and_simulator_option_is_reachable(tmp_path):
+    path = tmp_path / "drake.yaml"
+    path.write_text("plant: {penetration_allowance: 0.002, stiction_tolerance: 0.001, "
+                    "contact_surface_representation: triangle, use_sampled_output_ports: true, "
+                    "sap_near_rigid_threshold: 0.5}\n"
+                    "simulator: {integration_scheme: runge_kutta2, max_step_size: 0.01, "
+                    "accuracy: 0.001, target_realtime_rate: 2.0, publish_every_time_step: true}\n")
+    scenario = load_scenario(path)
+    p, s = scenario.plant, scenario.simulator
+    assert (p.penetration_allowance, p.stiction_tolerance, p.sap_near_rigid_threshold) == \
+        (0.002, 0.001, 0.5)
+    assert p.contact_surface_representation == "triangle" and p.use_sampled_output_ports
+    assert p.time_step == PLANT_TIME_STEP  # unnamed fields keep the package's defaults
+    assert (s.integration_scheme, s.max_step_size, s.accuracy, s.target_realtime_rate) == \
+        ("runge_kutta2", 0.01, 0.001, 2.0)
+    assert s.publish_every_time_step
+
+
+def test_a_base_file_gives_the_defaults_its_own_keys_override(tmp_path):
+    (tmp_path / "shared").mkdir()
+    (tmp_path / "shared" / "base.yaml").write_text(
+        "object: cylinder_d60_h80\ncontroller: {contact_force_n: 0.2, overtravel_mm: 20}\n"
+        "plant: {time_step: 0.001, penetration_allowance: 0.002}\n"
+        "layout: {table_xyz_mm: [550, 0, 0], object_xy_mm: [10, 10]}\n")
+    (tmp_path / "trial.yaml").write_text(
+        "base: shared/base.yaml\ncontroller: {overtravel_mm: 25}\nplant: {time_step: 0.0015}\n"
+        "layout: {object_xy_mm: [5, 0]}\n")
+    scenario = load_scenario(tmp_path / "trial.yaml")
+    assert scenario.object == "cylinder_d60_h80"
+    # sections merge key by key
+    assert (scenario.controller.contact_force_n, scenario.controller.overtravel_mm) == (0.2, 25.0)
+    assert (scenario.plant.time_step, scenario.plant.penetration_allowance) == (0.0015, 0.002)
+    # lists are replaced whole
+    assert scenario.layout.table_xyz_mm == [550.0, 0.0, 0.0]
+    assert scenario.layout.object_xy_mm == [5.0, 0.0]
+    assert scenario.sequence == SequenceOptions()
+    # the base alone is itself a scenario
+    assert load_scenario(tmp_path / "shared" / "base.yaml").controller.overtravel_mm == 20.0
+
+
+def test_a_base_chain_and_a_bad_value_in_a_base(tmp_path):
+    (tmp_path / "a.yaml").write_text("controller: {contact_force_n: 0.3}\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\nsequence: {lift_mm: 40}\n")
+    (tmp_path / "c.yaml").write_text("base: b.yaml\nseed: 7\n")
+    scenario = load_scenario(tmp_path / "c.yaml")
+    assert (scenario.controller.contact_force_n, scenario.sequence.lift_mm, scenario.seed) == \
+        (0.3, 40.0, 7)
+    (tmp_path / "a.yaml").write_text("controller: {contact_farce_n: 0.3}\n")
+    with pytest.raises(ValueError, match=r"a\.yaml' \(the base of .*b\.yaml'\): unknown key "
+                                         r"controller\.contact_farce_n"):
+        load_scenario(tmp_path / "c.yaml")
+
+
+def test_bases_in_a_circle_are_an_error(tmp_path):
+    (tmp_path / "a.yaml").write_text("base: b.yaml\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\nseed: 1\n")
+    with pytest.raises(ValueError, match="its bases run in a circle"):
+        load_scenario(tmp_path / "a.yaml")
+    (tmp_path / "self.yaml").write_text("base: self.yaml\n")
+    with pytest.raises(ValueError, match="its bases run in a circle"):
+        load_scenario(tmp_path / "self.yaml")
+
+
+def test_plain_data_loads_back_equal_and_an_older_layout_is_upgraded():
+    scenario = Scenario(object="cuboid_40x60x200", seed=3,
+                        layout=LayoutConfig(object_xy_mm=[20.0, -30.0], object_yaw_deg=45.0))
+    scenario.plant.time_step = 0.0015
+    data = plain_data(scenario)
+    assert json.loads(json.dumps(data)) == data
+    assert scenario_from_data(data) == scenario
+    older = {k: v for k, v in data.items() if k not in ("layout", "simulator")}
+    older["plant"] = {"time_step": 0.0015, "discrete_contact_approximation": "sap",
+                      "contact_model": "hydroelastic_with_fallback",
+                      "table_xyz_mm": [600.0, 0.0, 0.0], "object_xy_mm": [20.0, -30.0],
+                      "object_yaw_deg": 45.0}
+    assert upgraded(data) is data
+    assert scenario_from_data(older) == scenario
 
 
 def test_controller_defaults_give_the_default_gains():
@@ -594,7 +725,7 @@ def test_partial_file_keeps_the_other_defaults(tmp_path):
     scenario = load_scenario(path)
     assert scenario.controller.contact_force_n == 0.2 and scenario.sequence.lift_mm == 50.0
     assert scenario.controller.approach_speed_mm_s == ControllerOptions().approach_speed_mm_s
-    assert scenario.object == "sphere_d72" and scenario.plant == PlantOptions()
+    assert scenario.object == "sphere_d72" and plain_data(scenario.plant) == plain_data(Scenario().plant)
 
 
 def test_dumped_scenario_loads_back_equal(tmp_path):

@@ -15,8 +15,10 @@ from adagrasp_drake.sim import identity
 from adagrasp_drake.campaign.plan import load_campaign, plan_trials
 from adagrasp_drake.campaign.execution import make_row, run_campaign
 from adagrasp_drake.manifest import run_manifest
+from adagrasp_drake.campaign.replay import stored_trial
 from adagrasp_drake.campaign.report import markdown, summarize
 from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch
+from adagrasp_drake.sim.config_data import plain_data
 from campaigns import write_campaign
 
 TESTS = Path(__file__).resolve().parent
@@ -41,8 +43,8 @@ def test_a_row_keeps_its_trials_whole_scenario(tmp_path):
     with ResultsStore(tmp_path / "s.sqlite", config_hash="hash", create=True) as store:
         assert store.record(_row(specs[0]))
         (row,) = store.rows()
-    assert row.scenario == asdict(specs[0].scenario)
-    assert row.scenario["pose_error"] == asdict(specs[0].scenario.pose_error)
+    assert row.scenario == plain_data(specs[0].scenario)
+    assert row.scenario["pose_error"] == plain_data(specs[0].scenario.pose_error)
 
 
 def test_runs_are_recorded_with_their_manifest_and_the_identity_is_kept(tmp_path):
@@ -178,3 +180,42 @@ def test_replay_refuses_an_unknown_key_and_a_trial_stored_without_its_scenario(t
     assert cli.main(["replay", str(path), specs[0].key]) == 2
     assert "stored before scenarios were kept" in capsys.readouterr().err
     assert cli.main(["replay", str(tmp_path / "none.sqlite"), specs[0].key]) == 2
+
+
+def _older_layout(scenario: dict) -> dict:
+    """``scenario`` as stores kept it before ``plant:`` was Drake's MultibodyPlantConfig."""
+    older = {k: v for k, v in scenario.items() if k not in ("layout", "simulator")}
+    older["plant"] = {"time_step": scenario["plant"]["time_step"],
+                      "discrete_contact_approximation": "sap",
+                      "contact_model": "hydroelastic_with_fallback", **scenario["layout"]}
+    return older
+
+
+def test_a_store_of_the_older_scenario_layout_resumes_and_replays(tmp_path, monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    config, specs = _specs(tmp_path)
+    store = tmp_path / "s.sqlite"
+    run_campaign(config, store, workers=2, progress=False, runner="campaign_runners:die")
+    data = json.loads(config.to_json())
+    data["scenario"] = _older_layout(data["scenario"])
+    old_text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    with sqlite3.connect(store) as db:
+        db.execute("UPDATE campaign SET value = ? WHERE name = 'config'", (old_text,))
+        db.execute("UPDATE campaign SET value = 'older' WHERE name = 'config_hash'")
+        for key, text in db.execute("SELECT key, scenario_json FROM trials").fetchall():
+            db.execute("UPDATE trials SET scenario_json = ? WHERE key = ?",
+                       (json.dumps(_older_layout(json.loads(text))), key))
+    again = run_campaign(config, store, progress=False, runner="campaign_runners:die")
+    assert (again.already_stored, again.ran) == (4, 0)
+    with ResultsStore(store) as s:
+        assert (s.config_hash, s.config_text) == (config.digest(), config.to_json())
+    row, scenario = stored_trial(store, specs[0].key)
+    assert scenario == specs[0].scenario
+    # another campaign in the older layout is still another campaign
+    data["scenario"]["seed"] = 99
+    with sqlite3.connect(store) as db:
+        db.execute("UPDATE campaign SET value = ? WHERE name = 'config'",
+                   (json.dumps(data, sort_keys=True, separators=(",", ":")),))
+        db.execute("UPDATE campaign SET value = 'older' WHERE name = 'config_hash'")
+    with pytest.raises(StoreMismatch, match="holds another campaign"):
+        run_campaign(config, store, progress=False, runner="campaign_runners:die")

@@ -13,7 +13,6 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import asdict
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -22,6 +21,7 @@ import pytest
 from adagrasp_drake.campaign.plan import CampaignConfig, ErrorRange, plan_trials
 from adagrasp_drake.campaign.execution import run_campaign
 from adagrasp_drake.campaign.store import ResultsStore
+from adagrasp_drake.sim.config_data import plain_data
 from campaign_runners import MARKERS, SLEEP_S, trial_name
 
 TESTS = Path(__file__).resolve().parent
@@ -190,7 +190,7 @@ def start_cluster(tmp_path):
 CONFIG = CampaignConfig(objects=["sphere_d72", "cuboid_50x50x100"],
                         strategies=["force_coordination", "adaptive"], trials_per_cell=1, seed=3,
                         ranges=[ErrorRange("small", 0.0, 4.0, 3.0)], trial_time_limit_s=120.0)
-KEYS = {trial_name(asdict(s.scenario)): s.key for s in plan_trials(CONFIG.validate())}
+KEYS = {trial_name(plain_data(s.scenario)): s.key for s in plan_trials(CONFIG.validate())}
 
 
 def _campaign_killing_a_worker(cluster: Cluster, store: Path, **options):

@@ -21,14 +21,16 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
-from adagrasp_drake.campaign.plan import CampaignConfig, TrialSpec, plan_trials
+from adagrasp_drake.campaign.plan import CampaignConfig, TrialSpec, config_from_json, plan_trials
 from adagrasp_drake.sim.identity import campaign_identity
 from adagrasp_drake.manifest import run_manifest
 from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch, TrialRow, utc_now
 from adagrasp_drake.campaign.worker import DEFAULT_RUNNER
+from adagrasp_drake.sim.config_data import plain_data
+from adagrasp_drake.sim.scenario import scenario_from_data
 
 BACKENDS = ("local", "dask")
 
@@ -37,7 +39,7 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
             runner: str = DEFAULT_RUNNER) -> TrialRow:
     """Run ``spec``'s trial in a new process and return its row (never raises)."""
     started, clock = utc_now(), time.monotonic()
-    task = json.dumps({"runner": runner, "scenario": asdict(spec.scenario)})
+    task = json.dumps({"runner": runner, "scenario": plain_data(spec.scenario)})
     status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
         out = Path(folder) / "answer.json"
@@ -102,7 +104,7 @@ def make_row(spec: TrialSpec, config_hash: str, started: str, wall_s: float, sta
         success=bool(done and result["success"]),
         failure_reason=result["failure_reason"] if done else status, error=error, result=result,
         started_at=started, finished_at=utc_now(), wall_time_s=round(wall_s, 3),
-        sim_time_s=result["sim_time_s"] if done else None, scenario=asdict(spec.scenario))
+        sim_time_s=result["sim_time_s"] if done else None, scenario=plain_data(spec.scenario))
 
 
 @dataclass
@@ -135,7 +137,9 @@ def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str
     start = time.monotonic()
     try:
         with ResultsStore(store_path, config_hash=digest, create=True,
-                          config_text=config.to_json()) as store:
+                          config_text=config.to_json(),
+                          same_campaign=lambda text: config_from_json(text).digest() == digest,
+                          ) as store:
             if not allow_identity_change:
                 _check_stored_scenarios(store, specs)
             store.begin_run(manifest, allow_identity_change=allow_identity_change)
@@ -164,14 +168,23 @@ def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str
 def _check_stored_scenarios(store: ResultsStore, specs: list[TrialSpec]) -> None:
     """StoreMismatch unless every stored trial's scenario is the one planned now for its key
     (a trial key names object, range, index and strategy, not the drawn error)."""
-    planned = {spec.key: asdict(spec.scenario) for spec in specs}
-    differ = [row.key for row in store.rows()
-              if row.scenario is not None and planned.get(row.key, row.scenario) != row.scenario]
+    planned = {spec.key: plain_data(spec.scenario) for spec in specs}
+    differ = [row.key for row in store.rows() if row.scenario is not None
+              and row.key in planned and planned[row.key] != _today(row.scenario)]
     if differ:
         raise StoreMismatch(
             f"results store {str(store.path)!r}: {len(differ)} stored trials have another "
             f"scenario than this campaign plans for their keys (first: {differ[0]}); use a new "
             "store, or resume anyway with --allow-identity-change (recorded in the store)")
+
+
+def _today(scenario: dict) -> dict:
+    """A stored scenario in today's layout, every field filled (as :func:`plain_data` gives a
+    planned one); as stored if it no longer loads."""
+    try:
+        return plain_data(scenario_from_data(scenario))
+    except ValueError:
+        return scenario
 
 
 def _progress(total: int, initial: int, enabled: bool):

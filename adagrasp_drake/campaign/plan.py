@@ -21,7 +21,7 @@ import hashlib
 import json
 import math
 import zlib
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +30,8 @@ import yaml
 from adagrasp_drake import objects
 from adagrasp_drake.grasp.compensation import rule_for
 from adagrasp_drake.objects.pose import MAX_SHIFT
-from adagrasp_drake.sim.scenario import STRATEGIES, Scenario, _check_types
+from adagrasp_drake.sim.config_data import plain_data
+from adagrasp_drake.sim.scenario import STRATEGIES, Scenario, _check_types, upgraded
 from adagrasp_drake.sim.scene import PoseErrorConfig
 
 PAPER_OBJECTS = (
@@ -113,7 +114,7 @@ class CampaignConfig:
     def to_json(self) -> str:
         """The whole configuration as canonical JSON (what a results store records, and what
         :func:`config_from_json` reads back)."""
-        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return json.dumps(plain_data(self), sort_keys=True, separators=(",", ":"))
 
     def digest(self) -> str:
         """A hash of :meth:`to_json`: a results store holds one campaign."""
@@ -157,10 +158,14 @@ def load_campaign(path: str | Path) -> CampaignConfig:
 
 
 def config_from_json(text: str) -> CampaignConfig:
-    """The :class:`CampaignConfig` a results store recorded (:meth:`CampaignConfig.to_json`)."""
+    """The :class:`CampaignConfig` a results store recorded (:meth:`CampaignConfig.to_json`; an
+    older store's scenario layout is :func:`~adagrasp_drake.sim.scenario.upgraded`)."""
     from pydrake.common.yaml import yaml_load_typed
 
-    return yaml_load_typed(schema=CampaignConfig, data=text)
+    data = json.loads(text)
+    if isinstance(data.get("scenario"), dict):
+        data["scenario"] = upgraded(data["scenario"])
+    return yaml_load_typed(schema=CampaignConfig, data=json.dumps(data))
 
 
 def _check_campaign_types(data) -> None:

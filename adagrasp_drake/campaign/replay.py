@@ -9,11 +9,10 @@ the same machine reproduces it exactly, another CPU may round a contact differen
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from adagrasp_drake.sim.identity import changed
-from adagrasp_drake.sim.scenario import Scenario
+from adagrasp_drake.sim.scenario import Scenario, scenario_from_data
 from adagrasp_drake.campaign.store import ResultsStore, TrialRow
 
 DQ_DIGITS = 6
@@ -23,8 +22,6 @@ DQ_DIGITS = 6
 def stored_trial(store_path: str | Path, key: str) -> tuple[TrialRow, Scenario]:
     """The stored row of trial ``key`` and its scenario. Raises ValueError naming the store
     and the key when there is no such store or trial, or the store kept no scenario."""
-    from pydrake.common.yaml import yaml_load_typed
-
     with ResultsStore(store_path) as store:
         rows = {row.key: row for row in store.rows()}
     row = rows.get(key)
@@ -36,7 +33,7 @@ def stored_trial(store_path: str | Path, key: str) -> tuple[TrialRow, Scenario]:
     if row.scenario is None:
         raise ValueError(f"trial {key!r} was stored before scenarios were kept; it cannot be "
                          "replayed from the store")
-    return row, yaml_load_typed(schema=Scenario, data=json.dumps(row.scenario)).validate()
+    return row, scenario_from_data(row.scenario)
 
 
 def reproduces(row: TrialRow, result: dict) -> list[str]:

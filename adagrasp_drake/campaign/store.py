@@ -20,6 +20,7 @@ import sqlite3
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Callable
 
 STATUSES = ("done", "error", "timeout", "crashed")
 """``done``: the trial ran and was judged (successful or not); ``error``: it raised;
@@ -66,7 +67,7 @@ COLUMNS = ("key", "config_hash", "object", "error_range", "trial_index", "strate
 class TrialRow:
     """One stored trial. ``result`` is the trial's JSON result (None unless ``done``);
     ``error`` what went wrong otherwise; ``scenario`` the trial's whole scenario
-    (``dataclasses.asdict``; None in stores written before it was kept). Times are ISO 8601
+    (``adagrasp_drake.sim.scenario.plain_data``; None in stores written before it was kept). Times are ISO 8601
     UTC, durations s."""
 
     key: str
@@ -132,10 +133,13 @@ class ResultsStore:
     """A campaign's SQLite store (see the module docstring)."""
 
     def __init__(self, path: str | Path, *, config_hash: str | None = None,
-                 config_text: str | None = None, create: bool = False):
+                 config_text: str | None = None, create: bool = False,
+                 same_campaign: Callable[[str], bool] | None = None):
         """Open the store at ``path``. With ``create``, a missing file is made for the campaign
         ``config_hash``; an existing store must hold that same campaign. Without, the file must
-        exist (to read a finished campaign)."""
+        exist (to read a finished campaign). ``same_campaign(recorded config text)`` may say that
+        a store recorded under another hash holds this campaign in an older layout of its
+        configuration; the store then records today's hash and text in its place."""
         self.path = Path(path)
         if not create and not self.path.is_file():
             raise StoreMismatch(f"results store {str(self.path)!r} does not exist")
@@ -158,6 +162,14 @@ class ResultsStore:
                                          [("config_hash", config_hash),
                                           ("config", config_text or "")])
                 stored = {"config_hash": config_hash, "config": config_text or ""}
+            elif (stored.get("config_hash") != config_hash and same_campaign is not None
+                  and stored.get("config") and same_campaign(stored["config"])):
+                with self._db:
+                    self._db.execute("BEGIN")
+                    self._db.executemany("UPDATE campaign SET value = ? WHERE name = ?",
+                                         [(config_hash, "config_hash"),
+                                          (config_text or "", "config")])
+                stored.update(config_hash=config_hash, config=config_text or "")
             elif stored.get("config_hash") != config_hash:
                 self.close()
                 raise StoreMismatch(

@@ -29,13 +29,11 @@ PARENT_GONE = 70
 
 
 def run_scenario(scenario: dict) -> dict:
-    """Run the trial of ``scenario`` (a ``dataclasses.asdict`` of a Scenario); its JSON result."""
-    from pydrake.common.yaml import yaml_load_typed
-
-    from adagrasp_drake.sim.scenario import Scenario
+    """Run the trial of ``scenario`` (the ``plain_data`` of a Scenario); its JSON result."""
+    from adagrasp_drake.sim.scenario import scenario_from_data
     from adagrasp_drake.sim.trial import run_trial
 
-    loaded = yaml_load_typed(schema=Scenario, data=json.dumps(scenario)).validate()
+    loaded = scenario_from_data(scenario)
     result, _ = run_trial(loaded)
     return result.to_json()
 

@@ -26,7 +26,6 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
@@ -83,8 +82,9 @@ def grasp_plan_for(scene: Scene) -> GraspPlan:
     """The object's planned grasp, if the arm reaches its palm pose at the scene's nominal object
     pose (and the start pose above it), else the best plan the arm reaches. Raises ValueError
     when there is none."""
-    key = (scene.object_model.name, tuple(scene.config.table_xyz_mm),
-           tuple(scene.config.object_xy_mm), float(scene.config.object_yaw_deg))
+    layout = scene.config.layout
+    key = (scene.object_model.name, tuple(layout.table_xyz_mm), tuple(layout.object_xy_mm),
+           float(layout.object_yaw_deg))
     if key not in _PLANS_FOR_PLACEMENT:
         plan = planned_grasp(scene.object_model.name)
         reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),

@@ -23,6 +23,7 @@ import adagrasp_drake
 from adagrasp_drake import objects
 from adagrasp_drake.grasp.compensation import rule_for, shipped_table
 from adagrasp_drake.paths import models_dir
+from adagrasp_drake.sim.config_data import plain_data
 from adagrasp_drake.grasp.planning import plan_to_data, planned_grasp
 
 ROBOT_MODELS = ("arm", "hand", "table")
@@ -75,7 +76,7 @@ def scenario_identity(scenario, plan=None) -> dict:
     used, by default the object's planned grasp) and models, the package version, and
     ``digest`` over them."""
     name = scenario.object
-    return _with_digest({"scenario": digest(asdict(scenario)), "rule": rule_digest(name),
+    return _with_digest({"scenario": digest(plain_data(scenario)), "rule": rule_digest(name),
                          "plan": plan_digest(name, plan), "models": model_digest(name),
                          "package": adagrasp_drake.__version__})
 

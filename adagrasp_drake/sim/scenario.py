@@ -1,9 +1,11 @@
 """A grasp trial's scenario: a typed dataclass, read from YAML with ``yaml_load_typed``.
 
 The object, its true pose error (mm, degrees), the strategy, the controllers' gains and forces, the
-tactile sensor's thresholds and noise, the phases' timing, the seed, the plant settings and the
-injected faults (all off by default). Every
-field has a default, so a scenario file names only what differs; an unknown key, a value of the
+tactile sensor's thresholds and noise, the phases' timing, the seed, where things stand
+(``layout:``), the injected faults (all off by default), and Drake's own settings under Drake's own
+names: ``plant:`` is a ``MultibodyPlantConfig`` and ``simulator:`` a ``SimulatorConfig``. Every
+field has a default, so a scenario file names only what differs (or names a ``base:`` file whose
+values it overrides); an unknown key, a value of the
 wrong type, NaN or a value outside its range raises ``ValueError`` naming the field
 (``controller.contact_force_n``) and the allowed range. Units are in the field names (mm, deg, s,
 N); :class:`Scenario` converts to SI where the systems are built.
@@ -11,16 +13,21 @@ N); :class:`Scenario` converts to SI where the systems are built.
 No ``from __future__ import annotations`` here: ``yaml_load_typed`` needs the real types.
 """
 
+import copy
+import json
 import math
-from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, field, is_dataclass
 from pathlib import Path
 from typing import get_args, get_origin
 
 import yaml
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from adagrasp_drake.robot import hand
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
-from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig
+from adagrasp_drake.sim.config_data import EqualByData, config_fields, plain_data
+from adagrasp_drake.sim.scene import LayoutConfig, PoseErrorConfig, SceneConfig, plant_config
 
 STRATEGIES = ("impedance", "force_coordination", "adaptive")
 """``impedance``: fingers go under Cartesian impedance straight to their planned contacts, no
@@ -29,21 +36,10 @@ pre-grasp (each finger stops and holds a small force on touch), no estimation or
 ``adaptive``: the whole method, with tactile estimation and hierarchical compensation."""
 
 
-@dataclass
-class PlantOptions:
-    """The MultibodyPlant and where things stand: :class:`~adagrasp_drake.sim.scene.SceneConfig`'s
-    fields and defaults, except the time step.
-
-    ``time_step`` defaults to 2 ms, twice the scene's default: three of the paper experiments
-    (the sphere at (15, -10) mm, the cylinder, the block) gave the same outcomes and estimates
-    within 0.1 mm at 1 and 2 ms, at half the cost."""
-
-    time_step: float = 0.002
-    discrete_contact_approximation: str = SceneConfig.discrete_contact_approximation
-    contact_model: str = SceneConfig.contact_model
-    table_xyz_mm: list[float] = field(default_factory=lambda: SceneConfig().table_xyz_mm)
-    object_xy_mm: list[float] = field(default_factory=lambda: SceneConfig().object_xy_mm)
-    object_yaw_deg: float = SceneConfig.object_yaw_deg
+PLANT_TIME_STEP = 0.002
+"""The trial's plant time step, s: twice the scene's default. Three of the paper experiments (the
+sphere at (15, -10) mm, the cylinder, the block) gave the same outcomes and estimates within
+0.1 mm at 1 and 2 ms, at half the cost."""
 
 
 @dataclass
@@ -149,15 +145,17 @@ class FaultOptions:
     mass_scale: float = 1.0
 
 
-@dataclass
-class Scenario:
+@dataclass(eq=False)
+class Scenario(EqualByData):
     """One grasp trial (see the module docstring)."""
 
     object: str = "sphere_d72"
     pose_error: PoseErrorConfig = field(default_factory=PoseErrorConfig)
     strategy: str = "adaptive"
     seed: int = 0
-    plant: PlantOptions = field(default_factory=PlantOptions)
+    plant: MultibodyPlantConfig = field(default_factory=lambda: plant_config(PLANT_TIME_STEP))
+    layout: LayoutConfig = field(default_factory=LayoutConfig)
+    simulator: SimulatorConfig = field(default_factory=SimulatorConfig)
     controller: ControllerOptions = field(default_factory=ControllerOptions)
     tactile: TactileOptions = field(default_factory=TactileOptions)
     sequence: SequenceOptions = field(default_factory=SequenceOptions)
@@ -165,15 +163,12 @@ class Scenario:
 
     def scene_config(self) -> SceneConfig:
         """The plant's :class:`SceneConfig` (validated with the rest by :meth:`validate`)."""
-        p = self.plant
-        return SceneConfig(object=self.object, pose_error=self.pose_error, time_step=p.time_step,
-                           discrete_contact_approximation=p.discrete_contact_approximation,
-                           contact_model=p.contact_model, table_xyz_mm=list(p.table_xyz_mm),
-                           object_xy_mm=list(p.object_xy_mm), object_yaw_deg=p.object_yaw_deg)
+        return SceneConfig(object=self.object, pose_error=copy.deepcopy(self.pose_error),
+                           plant=copy.deepcopy(self.plant), layout=copy.deepcopy(self.layout))
 
     def validate(self) -> "Scenario":
         """Check every field; return self, or raise ValueError naming the field and its range."""
-        _check_types(asdict(self), Scenario, "")
+        _check_types(plain_data(self), Scenario, "")
         if self.strategy not in STRATEGIES:
             raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got "
                              f"{self.strategy!r}")
@@ -190,10 +185,11 @@ class Scenario:
         if c.off_force_n >= c.on_force_n:
             raise ValueError(f"controller.off_force_n ({c.off_force_n:g} N) must be below "
                              f"controller.on_force_n ({c.on_force_n:g} N)")
-        try:
-            self.scene_config().validated()
-        except ValueError as error:
-            raise ValueError(_qualified(str(error))) from None
+        self.scene_config().validated()
+        if self.simulator.integration_scheme not in GetIntegrationSchemes():
+            raise ValueError(f"simulator.integration_scheme must be one of "
+                             f"{', '.join(GetIntegrationSchemes())}, got "
+                             f"{self.simulator.integration_scheme!r}")
         try:
             self.controller.gains()
         except ValueError as error:
@@ -206,9 +202,16 @@ _RANGES = {
     "pose_error.dy_mm": (-math.inf, math.inf, " mm"),
     "pose_error.dtheta_deg": (-math.inf, math.inf, " deg"),
     "plant.time_step": (1e-5, 0.005, " s"),
-    "plant.table_xyz_mm": (-2000.0, 2000.0, " mm"),
-    "plant.object_xy_mm": (-300.0, 300.0, " mm"),
-    "plant.object_yaw_deg": (-180.0, 180.0, " deg"),
+    "plant.penetration_allowance": (1e-6, 0.1, " m"),
+    "plant.stiction_tolerance": (1e-6, 0.1, " m/s"),
+    "plant.sap_near_rigid_threshold": (0.0, 100.0, ""),
+    "layout.table_xyz_mm": (-2000.0, 2000.0, " mm"),
+    "layout.object_xy_mm": (-300.0, 300.0, " mm"),
+    "layout.object_yaw_deg": (-180.0, 180.0, " deg"),
+    "simulator.max_step_size": (1e-6, 1.0, " s"),
+    "simulator.accuracy": (1e-12, 1.0, ""),
+    "simulator.start_time": (0.0, 0.0, " s"),
+    "simulator.target_realtime_rate": (0.0, 1000.0, ""),
     "controller.period_s": (1e-4, 0.02, " s"),
     "controller.stiffness_n_m": (1.0, 1e5, " N/m"),
     "controller.damping_ns_m": (1e-3, 1e4, " N·s/m"),
@@ -265,16 +268,16 @@ def _is_number(value, kind) -> bool:
 
 
 def _numbers(config, prefix: str = ""):
-    """(dotted path, value) of every number in a (nested) dataclass whose types
+    """(dotted path, value) of every number in a (nested) config whose types
     :func:`_check_types` has passed; lists of numbers give one per item; the seed is left out."""
-    for f in fields(config):
-        value = getattr(config, f.name)
-        path = f"{prefix}{f.name}"
-        if is_dataclass(value):
+    for name, kind in config_fields(type(config)).items():
+        value = getattr(config, name)
+        path = f"{prefix}{name}"
+        if config_fields(kind) is not None:
             yield from _numbers(value, path + ".")
-        elif f.type == list[float]:
+        elif kind == list[float]:
             yield from ((path, item) for item in value)
-        elif f.type in (int, float) and path != "seed":
+        elif kind in (int, float) and path != "seed":
             yield path, value
 
 
@@ -286,13 +289,15 @@ def _check_types(data, schema, prefix: str, root: str = "the scenario") -> None:
     if not isinstance(data, dict):
         raise ValueError(f"{where} must be a mapping (dict) of keys to values, got "
                          f"{type(data).__name__} {data!r}")
-    known = {f.name: f.type for f in fields(schema)}
+    known = config_fields(schema)
     for key, value in data.items():
         path = f"{prefix}{key}"
         if key not in known:
-            raise ValueError(f"unknown key {path}; {where} takes {', '.join(known)}")
+            moved = (f" (it moved to layout.{key})" if where == "plant" and key in LAYOUT_FIELDS
+                     else "")
+            raise ValueError(f"unknown key {path}{moved}; {where} takes {', '.join(known)}")
         kind = known[key]
-        if is_dataclass(kind):
+        if config_fields(kind) is not None:
             _check_types(value, kind, path + ".")
         elif kind == list[float]:
             if not isinstance(value, list) or not all(_is_number(v, float) for v in value):
@@ -311,40 +316,84 @@ def _check_types(data, schema, prefix: str, root: str = "the scenario") -> None:
         elif kind in (int, float) and not _is_number(value, kind):
             raise ValueError(f"{path} must be {'an integer (int)' if kind is int else 'a number (float)'}, "
                              f"got {type(value).__name__} {value!r}")
+        elif kind is bool and not isinstance(value, bool):
+            raise ValueError(f"{path} must be true or false (bool), got {type(value).__name__} "
+                             f"{value!r}")
         elif kind is str and not isinstance(value, str):
             raise ValueError(f"{path} must be a string (str), got {type(value).__name__} "
                              f"{value!r}")
 
 
-def _qualified(message: str) -> str:
-    """A SceneConfig message with the field's path in the scenario."""
-    for name in ("time_step", "discrete_contact_approximation", "contact_model", "table_xyz_mm",
-                 "object_xy_mm", "object_yaw_deg"):
-        if message.startswith(name):
-            return f"plant.{message}"
-    return message
+LAYOUT_FIELDS = ("table_xyz_mm", "object_xy_mm", "object_yaw_deg")
+"""Fields a scenario kept under ``plant:`` before ``plant:`` became Drake's MultibodyPlantConfig;
+they now live under ``layout:``."""
+
+
+def upgraded(data: dict) -> dict:
+    """A scenario's plain data (a stored trial's, a campaign's) in today's layout: the layout
+    fields an older store kept under ``plant:`` move to ``layout:``; nothing else changes."""
+    plant = data.get("plant")
+    if not isinstance(plant, dict) or not any(name in plant for name in LAYOUT_FIELDS):
+        return data
+    data = dict(data, plant={k: v for k, v in plant.items() if k not in LAYOUT_FIELDS})
+    data["layout"] = {**{k: plant[k] for k in LAYOUT_FIELDS if k in plant},
+                      **data.get("layout", {})}
+    return data
+
+
+def scenario_from_data(data: dict) -> Scenario:
+    """The validated :class:`Scenario` of plain data (:func:`plain_data` of one, as a store or a
+    trial task keeps it; an older store's layout is :func:`upgraded`)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    return yaml_load_typed(schema=Scenario, data=json.dumps(upgraded(data))).validate()
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """A validated :class:`Scenario` from a YAML file (an empty file gives the defaults). Raises
-    ValueError naming the file and the field for a missing or unreadable file, malformed YAML,
-    an unknown key, a wrong type or a value out of range."""
-    from pydrake.common.yaml import yaml_load_typed
-
-    path = Path(path)
-    if not path.is_file():
-        what = "is a folder, not a file" if path.is_dir() else "does not exist"
-        raise ValueError(f"scenario file {str(path)!r} {what}")
-    try:
-        text = path.read_text(encoding="utf-8")
-        data = yaml.safe_load(text) if text.strip() else {}
-        _check_types(data, Scenario, "")
-        scenario = yaml_load_typed(schema=Scenario, data=text) if data else Scenario()
-    except (RuntimeError, ValueError, TypeError, AssertionError, UnicodeDecodeError,
-            yaml.YAMLError) as error:
-        message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise ValueError(f"scenario file {str(path)!r}: {message}") from None
+    """A validated :class:`Scenario` from a YAML file (an empty file gives the defaults). A file
+    may start from another one: ``base: other.yaml`` (relative to the file) takes that file's
+    scenario as the defaults its own keys override (``yaml_load_typed`` with ``defaults=``;
+    sections merge key by key, lists are replaced whole). Raises ValueError naming the file and
+    the field for a missing or unreadable file, malformed YAML, an unknown key, a wrong type, a
+    value out of range or a circle of bases."""
+    scenario, chain = _read_scenario(Path(path), ())
     try:
         return scenario.validate()
     except ValueError as error:
-        raise ValueError(f"scenario file {str(path)!r}: {error}") from None
+        raise ValueError(f"scenario file {chain}: {error}") from None
+
+
+def _read_scenario(path: Path, seen: tuple[Path, ...]) -> tuple[Scenario, str]:
+    """The (unvalidated) scenario of ``path`` over its bases, and the files named for messages."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    name = repr(str(path)) if not seen else f"{str(path)!r} (the base of {str(seen[-1])!r})"
+    if not path.is_file():
+        what = "is a folder, not a file" if path.is_dir() else "does not exist"
+        raise ValueError(f"scenario file {name} {what}")
+    if path.resolve() in seen:
+        raise ValueError(f"scenario file {name}: its bases run in a circle")
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = yaml.safe_load(text) if text.strip() else {}
+        base = data.pop("base", None) if isinstance(data, dict) else None
+        if base is not None and not isinstance(base, str):
+            raise ValueError(f"base must be a file name (str), got {type(base).__name__} "
+                             f"{base!r}")
+        _check_types(data, Scenario, "")
+    except (ValueError, UnicodeDecodeError, yaml.YAMLError) as error:
+        raise ValueError(f"scenario file {name}: {_first_line(error)}") from None
+    defaults = Scenario()
+    if base is not None:
+        defaults, _ = _read_scenario(path.parent / base, seen + (path.resolve(),))
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(data),
+                                   defaults=defaults) if data else defaults
+    except (RuntimeError, ValueError, TypeError, AssertionError) as error:
+        raise ValueError(f"scenario file {name}: {_first_line(error)}") from None
+    return scenario, name
+
+
+def _first_line(error: Exception) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__

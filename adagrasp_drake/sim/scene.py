@@ -1,6 +1,7 @@
 """The simulated scene: arm, hand, table and one object in a hydroelastic MultibodyPlant.
 
-:class:`SceneConfig` is the typed scenario (loaded from YAML with ``yaml_load_typed``);
+:class:`SceneConfig` is the typed scene (loaded from YAML with ``yaml_load_typed``; its
+``plant:`` is Drake's own ``MultibodyPlantConfig``);
 :func:`add_scene` parses the shipped models offline into a ``MultibodyPlant`` + ``SceneGraph`` in a
 ``DiagramBuilder``, with the arm welded at the world origin in front of the table, the hand on the
 arm's flange and the object at its *true* pose. The strategy never reads that pose; it is here
@@ -30,8 +31,8 @@ from adagrasp_drake import objects
 
 from adagrasp_drake.objects import materials
 
-from adagrasp_drake.robot import hand
 from adagrasp_drake.paths import PACKAGE_NAME, make_parser
+from adagrasp_drake.sim.config_data import EqualByData
 from adagrasp_drake.objects.pose import PoseError, true_object_pose
 
 ARM_URL = f"package://{PACKAGE_NAME}/arm/arm.sdf"
@@ -41,6 +42,7 @@ TABLE_URL = f"package://{PACKAGE_NAME}/table/table.sdf"
 CONTACT_APPROXIMATIONS = ("sap", "lagged", "similar")
 """SAP-family solvers only: the implicit PD position loop and ``drake:mimic`` need them."""
 CONTACT_MODELS = ("hydroelastic_with_fallback", "hydroelastic", "point")
+CONTACT_SURFACES = ("polygon", "triangle")
 MAX_TIME_STEP = 0.005
 """Largest plant time step accepted, s (2 ms already shifts the grasp measurably)."""
 
@@ -54,48 +56,75 @@ class PoseErrorConfig:
     dtheta_deg: float = 0.0
 
 
+def plant_config(time_step: float = 0.001) -> MultibodyPlantConfig:
+    """Drake's plant settings as this package runs them: a discrete plant stepped every
+    ``time_step`` s with the SAP solver, hydroelastic contact (point contact where a pair has no
+    hydroelastic geometry), and output ports computed from the current state (not sampled)."""
+    return MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic_with_fallback",
+                                use_sampled_output_ports=False)
+
+
+def check_plant_config(config: MultibodyPlantConfig) -> None:
+    """Raise ValueError naming the field (``plant.time_step``) of a setting this package cannot
+    simulate with; Drake's own names and values otherwise."""
+    if not (isinstance(config.time_step, (int, float)) and 0 < config.time_step <= MAX_TIME_STEP):
+        raise ValueError(f"plant.time_step must be in (0, {MAX_TIME_STEP}] s (a discrete plant), "
+                         f"got {config.time_step!r}")
+    for name, allowed in (("discrete_contact_approximation", CONTACT_APPROXIMATIONS),
+                          ("contact_model", CONTACT_MODELS),
+                          ("contact_surface_representation", CONTACT_SURFACES)):
+        if getattr(config, name) not in allowed:
+            raise ValueError(f"plant.{name} must be one of {', '.join(allowed)}, got "
+                             f"{getattr(config, name)!r}")
+    for name in ("penetration_allowance", "stiction_tolerance"):
+        value = getattr(config, name)
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"plant.{name} must be a finite number > 0, got {value!r}")
+    if not (math.isfinite(config.sap_near_rigid_threshold)
+            and config.sap_near_rigid_threshold >= 0):
+        raise ValueError(f"plant.sap_near_rigid_threshold must be a finite number >= 0, got "
+                         f"{config.sap_near_rigid_threshold!r}")
+
+
 @dataclass
-class SceneConfig:
-    """A scene: plant settings, the object, where it nominally stands and its pose error.
+class LayoutConfig:
+    """Where things stand: ``table_xyz_mm`` places the table-top frame T in the world (the arm
+    base is the world origin); ``object_xy_mm`` / ``object_yaw_deg`` give the nominal object pose
+    X_TO on the table (where the strategy believes the object is)."""
 
-    ``table_xyz_mm`` places the table-top frame T in the world (the arm base is the world
-    origin); ``object_xy_mm`` / ``object_yaw_deg`` give the nominal object pose X_TO on the table.
-    """
-
-    object: str = "sphere_d72"
-    pose_error: PoseErrorConfig = field(default_factory=PoseErrorConfig)
-    time_step: float = 0.001
-    discrete_contact_approximation: str = "sap"
-    contact_model: str = "hydroelastic_with_fallback"
     table_xyz_mm: list[float] = field(default_factory=lambda: [600.0, 0.0, 0.0])
     object_xy_mm: list[float] = field(default_factory=lambda: [0.0, 0.0])
     object_yaw_deg: float = 0.0
 
-    def validated(self) -> tuple[objects.ObjectModel, PoseError]:
-        """Check every field; return the object model and the SI pose error, or raise ValueError."""
-        obj = objects.get(self.object)
-        if not (isinstance(self.time_step, (int, float)) and 0 < self.time_step <= MAX_TIME_STEP):
-            raise ValueError(
-                f"time_step must be in (0, {MAX_TIME_STEP}] s, got {self.time_step!r}"
-            )
-        if self.discrete_contact_approximation not in CONTACT_APPROXIMATIONS:
-            raise ValueError(
-                f"discrete_contact_approximation must be one of {CONTACT_APPROXIMATIONS}, "
-                f"got {self.discrete_contact_approximation!r}"
-            )
-        if self.contact_model not in CONTACT_MODELS:
-            raise ValueError(
-                f"contact_model must be one of {CONTACT_MODELS}, got {self.contact_model!r}"
-            )
+    def check(self) -> None:
+        """Raise ValueError naming the field (``layout.object_xy_mm``) that is out of range."""
         for name, value, size in (("table_xyz_mm", self.table_xyz_mm, 3),
                                   ("object_xy_mm", self.object_xy_mm, 2),
                                   ("object_yaw_deg", [self.object_yaw_deg], 1)):
             arr = np.asarray(value, dtype=float)
             if arr.shape != (size,) or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name} must be {size} finite number(s), got {value!r}")
+                raise ValueError(f"layout.{name} must be {size} finite number(s), got {value!r}")
         if np.max(np.abs(self.object_xy_mm)) > 300.0:
-            raise ValueError(f"object_xy_mm must lie on the table, within ±300 mm, got "
+            raise ValueError(f"layout.object_xy_mm must lie on the table, within ±300 mm, got "
                              f"{self.object_xy_mm!r}")
+
+
+@dataclass(eq=False)
+class SceneConfig(EqualByData):
+    """A scene: the object, its pose error, Drake's plant settings (``plant:``, a
+    ``MultibodyPlantConfig``) and where things stand (``layout:``)."""
+
+    object: str = "sphere_d72"
+    pose_error: PoseErrorConfig = field(default_factory=PoseErrorConfig)
+    plant: MultibodyPlantConfig = field(default_factory=plant_config)
+    layout: LayoutConfig = field(default_factory=LayoutConfig)
+
+    def validated(self) -> tuple[objects.ObjectModel, PoseError]:
+        """Check every field; return the object model and the SI pose error, or raise ValueError."""
+        obj = objects.get(self.object)
+        check_plant_config(self.plant)
+        self.layout.check()
         e = self.pose_error
         error = PoseError.from_user(e.dx_mm, e.dy_mm, e.dtheta_deg).validate(obj)
         return obj, error
@@ -130,14 +159,6 @@ class Scene:
     @property
     def object_body(self):
         return self.plant.GetBodyByName("object", self.object_instance)
-
-
-def _plant_config(config: SceneConfig) -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(
-        time_step=float(config.time_step),
-        discrete_contact_approximation=config.discrete_contact_approximation,
-        contact_model=config.contact_model,
-    )
 
 
 def _add_object(parser: Parser, obj: objects.ObjectModel) -> ModelInstanceIndex:
@@ -185,8 +206,7 @@ def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = Tru
     """
     obj, error = config.validated()
     simulated = real_object(obj, mass_scale=mass_scale, friction_scale=friction_scale)
-    plant, scene_graph = AddMultibodyPlant(_plant_config(config), builder)
-    plant.SetUseSampledOutputPorts(False)
+    plant, scene_graph = AddMultibodyPlant(config.plant, builder)
     parser = make_parser(plant)
 
     arm = hand_instance = None
@@ -198,7 +218,7 @@ def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = Tru
                          plant.GetFrameByName("palm_flange", hand_instance))
 
     table = parser.AddModels(url=TABLE_URL)[0]
-    X_WT = RigidTransform(np.asarray(config.table_xyz_mm, dtype=float) / 1000.0)
+    X_WT = RigidTransform(np.asarray(config.layout.table_xyz_mm, dtype=float) / 1000.0)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table_top", table), X_WT)
     _set_table_friction(plant, scene_graph, table, materials.table_geometry_friction(simulated))
 
@@ -206,8 +226,8 @@ def add_scene(builder: DiagramBuilder, config: SceneConfig, *, robot: bool = Tru
     plant.Finalize()
 
     X_TO_nominal = RigidTransform(
-        RotationMatrix.MakeZRotation(math.radians(config.object_yaw_deg)),
-        [config.object_xy_mm[0] / 1000.0, config.object_xy_mm[1] / 1000.0, 0.0],
+        RotationMatrix.MakeZRotation(math.radians(config.layout.object_yaw_deg)),
+        [config.layout.object_xy_mm[0] / 1000.0, config.layout.object_xy_mm[1] / 1000.0, 0.0],
     )
     scene = Scene(config, plant, scene_graph, obj, error, arm, hand_instance, table,
                   object_instance, X_WT, X_TO_nominal)

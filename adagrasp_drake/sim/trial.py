@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from adagrasp_drake import objects
@@ -193,6 +193,7 @@ def simulate_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None 
         meshcat = start_meshcat()
     grasp = build_grasp_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(grasp.diagram)
+    ApplySimulatorConfig(scenario.simulator, simulator)
     context = simulator.get_mutable_context()
     supervisor_context = grasp.supervisor.GetMyContextFromRoot(context)
 
