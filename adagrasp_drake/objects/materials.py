@@ -9,10 +9,7 @@ coefficients each *geometry* gets, so the simulated pairs reproduce the stated v
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from adagrasp_drake.objects import ObjectModel
+from typing import Protocol
 
 FINGERTIP_MU = 1.0
 """Coulomb coefficient given to every fingertip collision geometry (rubber skin); the hand uses it."""
@@ -25,6 +22,17 @@ are used exactly as they are and carry no hint."""
 
 OBJECT_HUNT_CROSSLEY_DISSIPATION = 3.0
 """``drake:hunt_crossley_dissipation`` (s/m) of object collision geometries."""
+
+
+class PairFrictions(Protocol):
+    """What the geometry coefficients are computed from: an object's two pair coefficients.
+
+    Every :class:`adagrasp_drake.objects.ObjectModel` is one; naming only the two fields keeps
+    this module below the shapes, which check their frictions with it.
+    """
+
+    friction_table: float
+    friction_fingertip: float
 
 
 def _check_coefficient(field: str, value: float) -> float:
@@ -67,7 +75,7 @@ def partner_friction(target: float, mu_known: float) -> float:
     return target * mu_known / (2.0 * mu_known - target)
 
 
-def object_geometry_friction(obj: ObjectModel) -> float:
+def object_geometry_friction(obj: PairFrictions) -> float:
     """The coefficient of ``obj``'s collision geometry that gives fingertip pairs ``friction_fingertip``.
 
     Dimensionless; assumes fingertips carry :data:`FINGERTIP_MU`. Raises ValueError if the object's
@@ -76,7 +84,7 @@ def object_geometry_friction(obj: ObjectModel) -> float:
     return partner_friction(obj.friction_fingertip, FINGERTIP_MU)
 
 
-def table_geometry_friction(obj: ObjectModel) -> float:
+def table_geometry_friction(obj: PairFrictions) -> float:
     """The coefficient the table geometry needs so the object-table pair gets ``obj.friction_table``.
 
     Dimensionless; the plant builder gives the table this value for the object in the scene. Raises
