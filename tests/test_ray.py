@@ -4,21 +4,13 @@ import math
 
 import numpy as np
 import pytest
+from object_samples import ONE_PER_KIND
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RotationMatrix
 
 from adagrasp_drake import objects
 from adagrasp_drake.objects import RayHit, ray_intersection_world
 
-SHAPE_KINDS = (
-    "sphere_d72",
-    "cylinder_d40_h200",
-    "frustum_d60_d30_h100",
-    "frustum_d40_d70_h90",
-    "cone_d60_h100",
-    "cuboid_40x60x200",
-    "prism_s50_h120",
-)
 EDGE_MARGIN = 1e-3
 """Targets on the surface are kept only if they are at least this far (m) from any edge or apex."""
 ROUNDING_M = 1e-12
@@ -71,7 +63,7 @@ def _arriving_direction(rng, normal):
 # --- random rays from outside ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", SHAPE_KINDS)
+@pytest.mark.parametrize("name", ONE_PER_KIND)
 def test_rays_from_outside_hit_the_first_surface_crossing_at_any_pose(name):
     obj = objects.get(name)
     rng = np.random.default_rng(sum(map(ord, name)))
@@ -100,7 +92,7 @@ def test_rays_from_outside_hit_the_first_surface_crossing_at_any_pose(name):
     assert checked >= 100
 
 
-@pytest.mark.parametrize("name", SHAPE_KINDS)
+@pytest.mark.parametrize("name", ONE_PER_KIND)
 def test_random_rays_miss_only_if_no_point_along_them_is_in_the_solid(name):
     obj = objects.get(name)
     rho = obj.max_distance_from_com
@@ -129,7 +121,7 @@ def test_random_rays_miss_only_if_no_point_along_them_is_in_the_solid(name):
     assert misses >= 20 and hits >= 20
 
 
-@pytest.mark.parametrize("name", SHAPE_KINDS)
+@pytest.mark.parametrize("name", ONE_PER_KIND)
 def test_object_frame_and_world_frame_at_identity_give_the_same_hit(name):
     obj = objects.get(name)
     origin, direction = obj.p_OCm + [0.21, -0.13, 0.07], [-0.21, 0.13, -0.07]
@@ -398,7 +390,7 @@ def test_a_ray_lying_in_a_cuboids_top_plane_touches_it_at_the_edge():
     assert hit.face == "side_0" and hit.t == pytest.approx(0.48, abs=1e-15)
 
 
-@pytest.mark.parametrize("name", SHAPE_KINDS)
+@pytest.mark.parametrize("name", ONE_PER_KIND)
 def test_rays_pointing_away_from_each_shape_miss(name):
     obj = objects.get(name)
     rng = np.random.default_rng(7)
@@ -413,7 +405,7 @@ def test_rays_pointing_away_from_each_shape_miss(name):
 # --- rays from inside ------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", SHAPE_KINDS)
+@pytest.mark.parametrize("name", ONE_PER_KIND)
 def test_rays_from_inside_return_the_exit_point_flagged_from_inside(name):
     obj = objects.get(name)
     rng = np.random.default_rng(11)

@@ -2,6 +2,6 @@
 
 import sys
 
-from adagrasp_drake.objects.shapes import main
+from adagrasp_drake.objects.model_files import main
 
 sys.exit(main())

@@ -49,7 +49,8 @@ def model_digest(name: str) -> str:
     folder = models_dir() / "objects"
     files = sorted(folder.glob(f"{name}.*"))
     own = ({p.name: digest(p.read_bytes()) for p in files} if files
-           else {"sdf": digest(obj.sdf().encode()), "obj": digest((obj.mesh_obj() or "").encode())})
+           else {"sdf": digest(objects.sdf_text(obj).encode()),
+                 "obj": digest((objects.mesh_text(obj) or "").encode())})
     return digest({"object": own, **{m: _tree_digest(models_dir() / m) for m in ROBOT_MODELS}})
 
 
