@@ -188,7 +188,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 
 def _cmd_compensation(args: argparse.Namespace) -> int:
-    from adagrasp_drake.grasp import maps
+    from adagrasp_drake.grasp.compensation import write_compensation_table
+    from adagrasp_drake.grasp.thresholds import compensation_table
 
     out = Path(args.out)
     if not out.resolve().parent.is_dir():
@@ -200,9 +201,9 @@ def _cmd_compensation(args: argparse.Namespace) -> int:
     command = f"adagrasp compensation --out {args.out}"
     if names:
         command += " --objects " + " ".join(names)
-    table = maps.compensation_table(
+    table = compensation_table(
         names, progress=lambda name: print(f"  {name}", file=sys.stderr, flush=True))
-    maps.write_compensation_table(table, out, command=command)
+    write_compensation_table(table, out, command=command)
     print(f"wrote {out}: {len(table.objects)} objects, {len(table.failures)} failed to plan")
     for rule in table.objects:
         theta = "" if rule.theta_eps_deg is None else f", theta_eps {rule.theta_eps_deg:g} deg"

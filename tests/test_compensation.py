@@ -1,13 +1,18 @@
-"""The compensation decision: thresholds, sectors and angles, from the shipped table."""
+"""The compensation table (the shipped YAML file) and the decision: thresholds, sectors and
+angles."""
 
 import math
+from pathlib import Path
 
 import pytest
 
 from adagrasp_drake import objects
-from adagrasp_drake.grasp.compensation import decide, rule_for, shipped_table
-from adagrasp_drake.grasp.maps import ObjectCompensation
+from adagrasp_drake.grasp.compensation import (COMPENSATION_COMMAND, ObjectCompensation, decide,
+                                               load_compensation_table, rule_for, shipped_table,
+                                               write_compensation_table)
 from adagrasp_drake.objects.pose import PoseError
+
+TABLE = Path(__file__).resolve().parent.parent / "diagrams" / "compensation.yaml"
 
 
 def _rule(**kwargs):
@@ -47,6 +52,25 @@ def test_the_shift_direction_picks_its_sector():
     assert along_x.action == "arm" and "0 deg sector" in along_x.reason
     assert along_y.action == "none" and "90 deg sector" in along_y.reason
     assert decide(rule, PoseError(0.0, -0.02), rotating=True).action == "fingers"  # 270 deg
+
+
+def test_the_compensation_table_loads_typed_and_covers_the_catalog():
+    table = load_compensation_table(TABLE)
+    assert table.step_mm == 5.0 and table.range_mm == 40.0  # exact: numbers read from the file
+    assert len(table.sector_directions_deg) == 8
+    names = [r.object for r in table.objects] + [f.object for f in table.failures]
+    assert sorted(names) == sorted(o.name for o in objects.catalog())
+    for rule in table.objects:
+        assert 0.0 <= rule.eps1_mm <= rule.eps2_mm <= table.range_mm, rule.object
+        assert len(rule.sector_eps1_mm) == len(rule.sector_eps2_mm) == 8
+        assert (rule.theta_eps_deg is None) == objects.get(rule.object).rotating
+    assert TABLE.read_text().startswith("# Compensation rules")
+    assert COMPENSATION_COMMAND in TABLE.read_text()
+
+
+def test_the_shipped_table_written_again_is_the_shipped_file_byte_for_byte(tmp_path):
+    path = write_compensation_table(shipped_table(), tmp_path / "compensation.yaml")
+    assert path.read_bytes() == TABLE.read_bytes()
 
 
 def test_the_shipped_table_has_a_rule_for_every_catalog_object():

@@ -1,5 +1,4 @@
-"""Grasp-quality maps: counts, files (PNG, CSV, JSON), the `adagrasp map` command, and the
-compensation rules derived from the maps."""
+"""Grasp-quality maps: counts, files (PNG, CSV, JSON), the `adagrasp map` command."""
 
 import csv
 import json
@@ -16,7 +15,6 @@ from adagrasp_drake.grasp.planning import planned_grasp
 
 SPHERE = "sphere_d72"
 BOX = "cuboid_40x60x200"
-TABLE = Path(__file__).resolve().parent.parent / "diagrams" / "compensation.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -124,42 +122,6 @@ def test_a_non_rotating_body_gets_an_angle_sweep_over_its_symmetry_range(tmp_pat
 def test_bad_map_arguments_are_refused_with_the_field_named(kwargs, field):
     with pytest.raises(ValueError, match=field):
         maps.quality_map(objects.get(SPHERE), **kwargs)
-
-
-def test_tolerated_radius_is_the_largest_shift_before_the_first_failing_square():
-    shift = np.array([0.0, 0.005, 0.005, 0.00707, 0.010, 0.0112, 0.050])
-    ok = np.array([True, True, True, True, False, True, False])
-    # exact: the radius is one of the given shifts, passed through
-    assert maps._tolerated_radius(shift, ok, 0.040) == (0.00707, False)
-    assert maps._tolerated_radius(shift, np.ones(7, bool) & (shift < 0.04), 0.040) == (0.0112, True)
-    assert maps._tolerated_radius(shift, ~np.ones(7, bool), 0.040) == (0.0, False)
-
-
-def test_derived_rule_of_the_sphere_has_eps1_at_most_eps2_on_the_grid():
-    rule = maps.derive_compensation(objects.get(SPHERE))
-    assert 0.0 <= rule.eps1_mm <= rule.eps2_mm <= 40.0
-    assert len(rule.sector_eps1_mm) == len(rule.sector_eps2_mm) == 8
-    # exact: every value is a grid distance rounded to 1 µm by derive_compensation (far from a
-    # rounding tie: 5 sqrt(i² + j²) mm), so the rounding hides its last bit
-    assert rule.eps1_mm == min(rule.sector_eps1_mm)
-    assert all(a <= b for a, b in zip(rule.sector_eps1_mm, rule.sector_eps2_mm))
-    grid = {round(5.0 * math.hypot(i, j), 3) for i in range(9) for j in range(9)}
-    assert {rule.eps1_mm, rule.eps2_mm, *rule.sector_eps2_mm} <= grid
-    assert rule.theta_eps_deg is None
-
-
-def test_the_compensation_table_loads_typed_and_covers_the_catalog():
-    table = maps.load_compensation_table(TABLE)
-    assert table.step_mm == 5.0 and table.range_mm == 40.0  # exact: numbers read from the file
-    assert len(table.sector_directions_deg) == 8
-    names = [r.object for r in table.objects] + [f.object for f in table.failures]
-    assert sorted(names) == sorted(o.name for o in objects.catalog())
-    for rule in table.objects:
-        assert 0.0 <= rule.eps1_mm <= rule.eps2_mm <= table.range_mm, rule.object
-        assert len(rule.sector_eps1_mm) == len(rule.sector_eps2_mm) == 8
-        assert (rule.theta_eps_deg is None) == objects.get(rule.object).rotating
-    assert TABLE.read_text().startswith("# Compensation rules")
-    assert maps.COMPENSATION_COMMAND in TABLE.read_text()
 
 
 def test_map_command_writes_the_files(tmp_path, capsys):

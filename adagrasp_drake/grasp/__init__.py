@@ -1,3 +1,3 @@
 """Grasps without dynamics: Q-distance, grasp forces, planned grasps, the kinematic grasp under a
-pose error, quality maps, the compensation table and rule, robust quality. May import ``objects``
-and ``robot``."""
+pose error, quality maps, the compensation thresholds read off them, the compensation table and
+decision, robust quality. May import ``objects`` and ``robot``."""

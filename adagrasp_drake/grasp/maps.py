@@ -1,4 +1,4 @@
-"""Grasp-quality maps over the object's pose error, their figures and files, the compensation rule.
+"""Grasp-quality maps over the object's pose error, their figures and files.
 
 A map (the paper's Figures 6, 7 and 9) covers a grid of object shifts ``(Δx, Δy)``: square
 centres every ``step_m`` over ``[-range_m, range_m]²`` (17 x 17 = 289 squares by default) at one
@@ -10,14 +10,12 @@ the map shows what finger compensation can do with a perfect estimate). Regions:
 touches and ``dQ < 0``). For non-rotating bodies :func:`angle_sweep` repeats both maps over ``Δθ``
 (Figures 10-11).
 
-The compensation rule (our reconstruction of the paper's three intervals on
-``Δp = sqrt(Δx² + Δy²)``) is read off the maps by :func:`derive_compensation`; see its docstring
-for the exact definitions. ``adagrasp compensation --out diagrams/compensation.yaml`` writes the
-table of the catalog; ``adagrasp map --object NAME --out DIR`` writes the figures and numbers of
-one object (:func:`write_maps`).
+The compensation thresholds are read off these maps by :mod:`adagrasp_drake.grasp.thresholds`.
+``adagrasp map --object NAME --out DIR`` writes the figures and numbers of one object
+(:func:`write_maps`).
 
-Lengths are m and angles rad inside; the files, figures and the YAML table use mm and degrees,
-in fields named ``_mm`` and ``_deg``.
+Lengths are m and angles rad inside; the files and figures use mm and degrees, in fields named
+``_mm`` and ``_deg``.
 """
 
 
@@ -25,13 +23,11 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 
-from adagrasp_drake import objects
 from adagrasp_drake.files import write_atomically
 from adagrasp_drake.grasp.kinematic_grasp import OVERTRAVEL, GraspSimulator
 from adagrasp_drake.objects import ObjectModel
@@ -48,15 +44,11 @@ MAX_SQUARES_PER_SIDE = 101
 """Largest number of squares along one side of a map (``2 range / step + 1``)."""
 THETA_STEP_DEG = 5.0
 """Default angle step of :func:`angle_sweep`, degrees (the paper's)."""
-SECTOR_WIDTH_DEG = 45.0
-"""Width of the shift-direction sectors of :func:`derive_compensation`, degrees."""
-THETA_EPS_STEP_DEG = 1.0
-"""Angle step of the zero-shift scan that gives θ_ε, degrees."""
 
 CSV_COLUMNS = ("dx_mm", "dy_mm", "dtheta_deg", "mode", "region", "dq")
 
 
-def _check_grid(range_m, step_m) -> tuple[float, float]:
+def check_grid(range_m, step_m) -> tuple[float, float]:
     """Validated ``range_m``, ``step_m`` (m); ValueError naming the field and the allowed range."""
     for name, value in (("range_m", range_m), ("step_m", step_m)):
         if (isinstance(value, bool) or not isinstance(value, (int, float))
@@ -79,7 +71,7 @@ def _offsets(range_m: float, step_m: float) -> np.ndarray:
     return np.arange(-n, n + 1) * step_m
 
 
-def _mm(x_m: float) -> float:
+def to_mm(x_m: float) -> float:
     """m -> mm, rounded to 1 nm so that grid values print as typed (5.0, not 5.000000000000001)."""
     return round(float(x_m) * 1000.0, 6)
 
@@ -164,18 +156,21 @@ class QualityMap:
     def rows(self) -> list[dict]:
         """One dict per square with the :data:`CSV_COLUMNS` (dq None when not finite)."""
         dtheta_deg = _deg(self.dtheta)
-        return [{"dx_mm": _mm(x), "dy_mm": _mm(y), "dtheta_deg": dtheta_deg, "mode": self.mode,
+        return [{"dx_mm": to_mm(x), "dy_mm": to_mm(y), "dtheta_deg": dtheta_deg, "mode": self.mode,
                  "region": region, "dq": float(dq) if math.isfinite(dq) else None}
                 for x, y, dq, region in zip(self.dx, self.dy, self.dq, self.regions)]
 
 
-def _simulator(obj: ObjectModel, plan: GraspPlan | None) -> GraspSimulator:
+def grasp_simulator(obj: ObjectModel, plan: GraspPlan | None) -> GraspSimulator:
+    """The kinematic grasp simulator of ``plan`` (default: the planned grasp) on ``obj``, as the
+    maps run it."""
     return GraspSimulator(obj, planned_grasp(obj.name) if plan is None else plan,
                           overtravel=OVERTRAVEL)
 
 
-def _map(simulator: GraspSimulator, range_m: float, step_m: float, dtheta: float,
-         mode: str) -> QualityMap:
+def simulated_map(simulator: GraspSimulator, range_m: float, step_m: float, dtheta: float,
+                  mode: str) -> QualityMap:
+    """The ``mode`` map of ``simulator`` on a validated grid at angle error ``dtheta`` (rad)."""
     offsets = _offsets(range_m, step_m)
     dx, dy = (a.ravel() for a in np.meshgrid(offsets, offsets, indexing="ij"))
     errors = [PoseError(float(x), float(y), dtheta) for x, y in zip(dx, dy)]
@@ -202,10 +197,10 @@ def quality_map(obj: ObjectModel, plan: GraspPlan | None = None, *, range_m: flo
     more than :data:`MAX_SQUARES_PER_SIDE` squares per side, an angle outside the object's range
     (rotating bodies take none), or an object without a plan.
     """
-    range_m, step_m = _check_grid(range_m, step_m)
+    range_m, step_m = check_grid(range_m, step_m)
     dtheta = _check_dtheta(obj, dtheta)
-    return _map(_simulator(obj, plan), range_m, step_m, dtheta,
-                "compensated" if compensated else "direct")
+    return simulated_map(grasp_simulator(obj, plan), range_m, step_m, dtheta,
+                         "compensated" if compensated else "direct")
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,7 +227,8 @@ def _angles_deg(obj: ObjectModel, step_deg: float) -> np.ndarray:
     return np.round(np.arange(-n, n + 1) * step_deg, 9)
 
 
-def _check_angle_step(name: str, step_deg) -> float:
+def check_angle_step(name: str, step_deg) -> float:
+    """Validated angle step (degrees); ValueError naming ``name`` outside (0, 90]."""
     if (isinstance(step_deg, bool) or not isinstance(step_deg, (int, float))
             or not math.isfinite(step_deg) or not 0.0 < step_deg <= 90.0):
         raise ValueError(f"{name} must be a finite number in (0, 90] degrees, got {step_deg!r}")
@@ -247,11 +243,12 @@ def angle_sweep(obj: ObjectModel, plan: GraspPlan | None = None, *,
     a step outside (0, 90] degrees or a bad grid (as :func:`quality_map`)."""
     if obj.rotating:
         raise ValueError(f"{obj.name} is a rotating body: its maps take no angle error")
-    step_deg = _check_angle_step("step_deg", step_deg)
-    range_m, step_m = _check_grid(range_m, step_m)
-    simulator = _simulator(obj, plan)
+    step_deg = check_angle_step("step_deg", step_deg)
+    range_m, step_m = check_grid(range_m, step_m)
+    simulator = grasp_simulator(obj, plan)
     angles = _angles_deg(obj, step_deg)
-    maps = {mode: tuple(_map(simulator, range_m, step_m, math.radians(a), mode) for a in angles)
+    maps = {mode: tuple(simulated_map(simulator, range_m, step_m, math.radians(a), mode)
+                        for a in angles)
             for mode in MODES}
     return AngleSweep(obj.name, angles, maps["direct"], maps["compensated"])
 
@@ -357,8 +354,8 @@ def write_maps(obj: ObjectModel, out_dir: str | Path, plan: GraspPlan | None = N
     Everything is computed before the first file is created. Raises ``ValueError`` as
     :func:`quality_map` and :func:`angle_sweep`, or when ``out_dir`` exists and is not a folder.
     """
-    range_m, step_m = _check_grid(range_m, step_m)
-    theta_step_deg = _check_angle_step("theta_step_deg", theta_step_deg)
+    range_m, step_m = check_grid(range_m, step_m)
+    theta_step_deg = check_angle_step("theta_step_deg", theta_step_deg)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"out_dir {str(out_dir)!r} exists and is not a folder")
@@ -379,9 +376,9 @@ def write_maps(obj: ObjectModel, out_dir: str | Path, plan: GraspPlan | None = N
         "approach": plan.approach,
         "fingers": list(plan.finger_names),
         "plan_dq": float(plan.dq),
-        "range_mm": _mm(range_m),
-        "step_mm": _mm(step_m),
-        "overtravel_mm": _mm(OVERTRAVEL),
+        "range_mm": to_mm(range_m),
+        "step_mm": to_mm(step_m),
+        "overtravel_mm": to_mm(OVERTRAVEL),
         "summary": [m.summary() for m in maps],
         "rows": rows,
     }
@@ -398,243 +395,3 @@ def write_maps(obj: ObjectModel, out_dir: str | Path, plan: GraspPlan | None = N
     out_dir.mkdir(parents=True, exist_ok=True)
     write_atomically(files)
     return tuple(files)
-
-
-# --- the compensation rule ------------------------------------------------------------------
-
-
-@dataclass
-class ObjectCompensation:
-    """The compensation rule of one object, read off its maps (see :func:`derive_compensation`).
-
-    ``eps1_mm``: no compensation needed up to this shift; ``eps2_mm``: finger compensation
-    suffices up to this shift; beyond, or beyond ``theta_eps_deg`` (None for rotating bodies),
-    the arm moves. ``*_capped``: no failing square within the map's range, so the true value is
-    at least this. ``sector_eps1_mm`` / ``sector_eps2_mm``: the same per shift-direction sector
-    (centres in :attr:`CompensationTable.sector_directions_deg`, nominal object frame).
-    """
-
-    object: str = ""
-    approach: str = ""
-    fingers: list[str] = field(default_factory=list)
-    plan_dq: float = 0.0
-    eps1_mm: float = 0.0
-    eps2_mm: float = 0.0
-    eps1_capped: bool = False
-    eps2_capped: bool = False
-    sector_eps1_mm: list[float] = field(default_factory=list)
-    sector_eps2_mm: list[float] = field(default_factory=list)
-    theta_eps_deg: Optional[float] = None
-    direct_reg_fc: int = 0
-    compensated_reg_fc: int = 0
-
-
-@dataclass
-class PlanFailure:
-    """A catalog object left out of the table, and why."""
-
-    object: str = ""
-    reason: str = ""
-
-
-@dataclass
-class CompensationTable:
-    """``diagrams/compensation.yaml``: the grid the rules were derived on, the per-object rules."""
-
-    range_mm: float = RANGE * 1000.0
-    step_mm: float = STEP * 1000.0
-    overtravel_mm: float = OVERTRAVEL * 1000.0
-    sector_directions_deg: list[float] = field(default_factory=list)
-    sector_width_deg: float = SECTOR_WIDTH_DEG
-    theta_step_deg: float = THETA_EPS_STEP_DEG
-    objects: list[ObjectCompensation] = field(default_factory=list)
-    failures: list[PlanFailure] = field(default_factory=list)
-
-    def get(self, name: str) -> ObjectCompensation:
-        """The rule of the object called ``name``; ValueError if the table has none."""
-        for rule in self.objects:
-            if rule.object == name:
-                return rule
-        raise ValueError(f"object {name!r} has no compensation rule in the table")
-
-
-def _tolerated_radius(shift: np.ndarray, ok: np.ndarray, range_m: float) -> tuple[float, bool]:
-    """The largest square-centre shift ``ρ <= range_m`` with ``ok`` at every square of shift
-    ``<= ρ`` (m), and whether no square within the range failed (the value is then capped)."""
-    inside = shift <= range_m + 1e-12
-    shift, ok = shift[inside], ok[inside]
-    failing = shift[~ok]
-    if len(failing) == 0:
-        return float(shift.max()), True
-    first = failing.min()
-    passing = shift[ok & (shift < first - 1e-12)]
-    return (float(passing.max()) if len(passing) else 0.0), False
-
-
-def _sector_centres(width_deg: float) -> list[float]:
-    """Centres of the shift-direction sectors, degrees: 0, width, 2 width ... below 360."""
-    return [round(float(c), 9) for c in np.arange(0.0, 360.0 - 1e-9, width_deg)]
-
-
-def _sector_masks(dx: np.ndarray, dy: np.ndarray, width_deg: float) -> list[np.ndarray]:
-    """The squares of each sector: shift direction within half the width of its centre (a
-    square on a boundary is in both neighbours, the centre square in all)."""
-    direction = np.degrees(np.arctan2(dy, dx))
-    centre_square = np.hypot(dx, dy) < 1e-12
-    return [centre_square | (np.abs((direction - c + 180.0) % 360.0 - 180.0)
-                             <= width_deg / 2 + 1e-9)
-            for c in _sector_centres(width_deg)]
-
-
-def _theta_eps(simulator: GraspSimulator, step_deg: float) -> float:
-    """The largest |Δθ| (deg, on the step grid) such that the zero-shift direct grasp is force
-    closure for every angle of both signs up to it."""
-    limit = math.degrees(simulator.obj.max_dtheta)
-    n = int(math.floor(limit / step_deg + 1e-9))
-    angles = np.arange(1, n + 1) * step_deg
-    errors = [PoseError(0.0, 0.0, sign * math.radians(a)) for a in angles for sign in (1.0, -1.0)]
-    fc = np.array([g.region == "fc" for g in simulator.simulate_many(errors)]).reshape(-1, 2)
-    failing = np.flatnonzero(~fc.all(axis=1))
-    k = failing[0] if len(failing) else n
-    return float(round(k * step_deg, 9))
-
-
-def derive_compensation(obj: ObjectModel, plan: GraspPlan | None = None, *,
-                        range_m: float = RANGE, step_m: float = STEP,
-                        sector_width_deg: float = SECTOR_WIDTH_DEG,
-                        theta_step_deg: float = THETA_EPS_STEP_DEG) -> ObjectCompensation:
-    """The compensation rule of ``obj`` from its direct and compensated maps at Δθ = 0.
-
-    On the squares with ``Δp <= range_m`` (a disc the grid covers completely):
-
-    - ``ε1`` = the largest square-centre shift ``ρ`` such that every square with ``Δp <= ρ`` is
-      reg_fc in the direct map (no compensation needed);
-    - ``ε2`` = the largest ``ρ >= ε1`` such that every square with ``ε1 < Δp <= ρ`` is reg_fc in
-      the compensated map (finger replanning with a perfect estimate suffices; squares within ε1
-      are not compensated, so ``ε1 <= ε2`` always);
-    - the same per sector of shift directions ``sector_width_deg`` wide (centres 0°, 45°, ... in
-      the nominal object frame; the centre square belongs to every sector), each sector with its own
-      ε1 (the overall values are the minimum over the sectors);
-    - non-rotating bodies: ``θ_ε`` = the largest |Δθ| on a ``theta_step_deg`` grid such that the
-      zero-shift direct grasp is reg_fc at every angle of both signs up to it.
-
-    Values are square-centre shifts, so they are multiples of the grid's distances (0, 5, 7.07,
-    10 ... mm for 5 mm squares); when no square in the disc fails the value is ``range_m`` and
-    flagged capped. Raises ``ValueError`` as :func:`quality_map` or for a bad angle step.
-    """
-    range_m, step_m = _check_grid(range_m, step_m)
-    theta_step_deg = _check_angle_step("theta_step_deg", theta_step_deg)
-    if not (isinstance(sector_width_deg, (int, float)) and math.isfinite(sector_width_deg)
-            and 0.0 < sector_width_deg <= 360.0 and (360.0 / sector_width_deg) % 1.0 < 1e-9):
-        raise ValueError(f"sector_width_deg must divide 360, got {sector_width_deg!r}")
-    simulator = _simulator(obj, plan)
-    direct = _map(simulator, range_m, step_m, 0.0, "direct")
-    compensated = _map(simulator, range_m, step_m, 0.0, "compensated")
-    shift = np.hypot(direct.dx, direct.dy)
-    direct_ok, compensated_ok = direct.fc_mask, compensated.fc_mask
-
-    def rule(mask: np.ndarray) -> tuple[float, bool, float, bool]:
-        eps1, capped1 = _tolerated_radius(shift[mask], direct_ok[mask], range_m)
-        ok = np.where(shift[mask] <= eps1 + 1e-12, True, compensated_ok[mask])
-        eps2, capped2 = _tolerated_radius(shift[mask], ok, range_m)
-        return eps1, capped1, eps2, capped2
-
-    per_sector = [rule(mask) for mask in _sector_masks(direct.dx, direct.dy, sector_width_deg)]
-    eps1, capped1, eps2, capped2 = rule(np.ones(len(shift), dtype=bool))
-    return ObjectCompensation(
-        object=obj.name,
-        approach=simulator.plan.approach,
-        fingers=list(simulator.plan.finger_names),
-        plan_dq=round(float(simulator.plan.dq), 9),
-        eps1_mm=round(eps1 * 1000.0, 3),
-        eps2_mm=round(eps2 * 1000.0, 3),
-        eps1_capped=capped1,
-        eps2_capped=capped2,
-        sector_eps1_mm=[round(s[0] * 1000.0, 3) for s in per_sector],
-        sector_eps2_mm=[round(s[2] * 1000.0, 3) for s in per_sector],
-        theta_eps_deg=None if obj.rotating else _theta_eps(simulator, theta_step_deg),
-        direct_reg_fc=direct.reg_fc,
-        compensated_reg_fc=compensated.reg_fc,
-    )
-
-
-COMPENSATION_COMMAND = "adagrasp compensation --out diagrams/compensation.yaml"
-
-_HEADER = """\
-# Compensation rules of the catalog objects, generated by
-#   {command}
-# (adagrasp_drake.grasp.maps.compensation_table; load with load_compensation_table). Do not edit by hand.
-#
-# For each object that plans, its planned grasp (adagrasp_drake.grasp.planning.planned_grasp) is
-# simulated kinematically (adagrasp_drake.grasp.kinematic_grasp, overtravel {overtravel_mm:g} mm) on
-# a grid of object shifts: square centres every {step_mm:g} mm over [-{range_mm:g}, {range_mm:g}] mm
-# in x and y, at zero angle error. Two maps: "direct" (fingers follow the planned lines) and
-# "compensated" (finger targets replanned with the estimate equal to the true error; out-of-reach
-# targets moved to the nearest reachable surface point, a finger without one left open). A square
-# is reg_fc when the hand does not interfere with the object, every finger with a target touches
-# and the contacts' Q-distance is < 0. Only squares with dp = sqrt(dx^2 + dy^2) <= {range_mm:g} mm
-# count.
-#   eps1_mm: the largest square-centre dp such that every square with dp <= it is reg_fc in the
-#            direct map (no compensation needed up to eps1).
-#   eps2_mm: the largest dp >= eps1 such that every square with eps1 < dp <= it is reg_fc in the
-#            compensated map (finger compensation suffices); beyond it the arm moves.
-#   *_capped: no square within the range failed: the true value is at least the number given.
-#   sector_eps1_mm, sector_eps2_mm: the same on the squares whose shift direction lies within
-#            {half_width:g} deg of each of sector_directions_deg (nominal object frame; the centre
-#            square belongs to every sector).
-#   theta_eps_deg (non-rotating bodies): the largest |dtheta| on a {theta_step_deg:g} deg grid such
-#            that the zero-shift direct grasp is reg_fc at every angle of both signs up to it.
-#   direct_reg_fc, compensated_reg_fc: reg_fc squares of each map (of all squares of the grid).
-# Values are square-centre distances, so they move in steps of the grid (0, 5, 7.07, 10 ... mm).
-"""
-
-
-def compensation_table(names: list[str] | None = None, *, range_m: float = RANGE,
-                       step_m: float = STEP, progress=None) -> CompensationTable:
-    """The compensation rules of the catalog objects (or of ``names``); objects whose planning
-    fails are listed in ``failures`` with the planner's message. ``progress(name)`` is called
-    before each object if given. Raises ``ValueError`` for an unknown name or a bad grid."""
-    range_m, step_m = _check_grid(range_m, step_m)
-    models = list(objects.catalog()) if names is None else [objects.get(n) for n in names]
-    table = CompensationTable(range_mm=_mm(range_m), step_mm=_mm(step_m),
-                              overtravel_mm=_mm(OVERTRAVEL))
-    for obj in models:
-        if progress is not None:
-            progress(obj.name)
-        try:
-            plan = planned_grasp(obj.name)
-        except ValueError as error:
-            table.failures.append(PlanFailure(obj.name, str(error)))
-            continue
-        table.objects.append(derive_compensation(obj, plan, range_m=range_m, step_m=step_m))
-    table.sector_directions_deg = _sector_centres(SECTOR_WIDTH_DEG)
-    return table
-
-
-def compensation_yaml(table: CompensationTable, command: str = COMPENSATION_COMMAND) -> str:
-    """The YAML text of ``table`` with the header comment saying how it was derived."""
-    from pydrake.common.yaml import yaml_dump_typed
-
-    header = _HEADER.format(command=command, overtravel_mm=table.overtravel_mm,
-                            step_mm=table.step_mm, range_mm=table.range_mm,
-                            half_width=table.sector_width_deg / 2,
-                            theta_step_deg=table.theta_step_deg)
-    return header + yaml_dump_typed(table)
-
-
-def write_compensation_table(table: CompensationTable, path: str | Path,
-                             command: str = COMPENSATION_COMMAND) -> Path:
-    """Write ``table`` as YAML to ``path`` (through a temporary file); returns the path."""
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise ValueError(f"--out: folder {str(path.parent)!r} does not exist")
-    write_atomically({path: compensation_yaml(table, command).encode()})
-    return path
-
-
-def load_compensation_table(path: str | Path) -> CompensationTable:
-    """The :class:`CompensationTable` in the YAML file ``path`` (``yaml_load_typed``: unknown keys
-    and wrong types raise ``RuntimeError``)."""
-    from pydrake.common.yaml import yaml_load_typed
-
-    return yaml_load_typed(schema=CompensationTable, filename=str(path))
