@@ -16,10 +16,10 @@ import time
 import numpy as np
 
 from adagrasp_drake import objects
+from adagrasp_drake.sensing.cramer_rao import cramer_rao_bound
 from adagrasp_drake.sensing.estimation import (
     DEFAULT_OUTLIER_THRESHOLD,
     Contact,
-    cramer_rao_bound,
     estimate_pose_error,
     side_surface_points,
 )

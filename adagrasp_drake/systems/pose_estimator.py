@@ -22,12 +22,14 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, world_contacts
-from adagrasp_drake.sensing.estimation import Contact, PoseErrorEstimate, estimate_pose_error
+from adagrasp_drake.sensing.estimation import (
+    COMPONENTS,
+    Contact,
+    PoseErrorEstimate,
+    estimate_pose_error,
+)
 from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.objects.pose import PoseError
-
-COMPONENTS = ("all", "angle", "position")
-"""The ``components`` code of the request input, by index."""
 
 
 @dataclass(frozen=True)
