@@ -117,9 +117,12 @@ def _skin_normal(R_WF: np.ndarray, p_WF: np.ndarray, spine_F, p_W: np.ndarray) -
 
 
 def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: _Kinds,
-            noise: TactileNoise, rng: np.random.Generator, on_threshold: float) -> np.ndarray:
+            noise: TactileNoise, rng: np.random.Generator | None,
+            on_threshold: float) -> np.ndarray:
     """The sensor's measurement vector from one ``ContactResults`` (layout: ``FINGER_FIELDS``
-    per finger, then the object's force from non-fingertip hand bodies, N)."""
+    per finger, then the object's force from non-fingertip hand bodies, N). ``rng`` draws the
+    noise; None when ``noise`` is zero (making a generator costs more than a noise-free
+    reading)."""
     n_fingers = len(X_WF)
     R_WF = [X.rotation().matrix() for X in X_WF]
     p_WF = [X.translation() for X in X_WF]
@@ -284,7 +287,8 @@ class TactileSensor(LeafSystem):
         step = int(x[-1])
         poses = self._poses_port.Eval(context)
         X_WF = [poses[int(b)].multiply(X) for b, X in zip(self._tip_bodies, self._X_BF)]
-        rng = np.random.default_rng([self._noise.seed, step])
+        noisy = self._noise.location_sigma or self._noise.force_sigma
+        rng = np.random.default_rng([self._noise.seed, step]) if noisy else None
         reading = measure(self._contact_port.Eval(context), X_WF, self._kinds, self._noise, rng,
                           self._on_threshold)
         reading[self._dead] = 0.0
