@@ -29,8 +29,8 @@ from adagrasp_drake.control.finger_control import FingerCommand  # noqa: E402
 from adagrasp_drake.robot.finger_kinematics import FINGER  # noqa: E402
 from adagrasp_drake.paths import make_parser  # noqa: E402
 from adagrasp_drake.sim.actuation import add_gravity_feedforward, set_default_joint_positions  # noqa: E402
-from adagrasp_drake.systems.finger_controller import (HandCommand,  # noqa: E402
-                                                      HybridFingerController,
+from adagrasp_drake.control.messages import HandCommand  # noqa: E402
+from adagrasp_drake.systems.finger_controller import (HybridFingerController,  # noqa: E402
                                                       connect_finger_controller)
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor  # noqa: E402
 

@@ -14,7 +14,8 @@ from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state,
 from adagrasp_drake.sim.scene import SceneConfig, add_scene
 from adagrasp_drake.robot.joints import ARM_JOINTS
 from adagrasp_drake.sim.show import open_hand_positions
-from adagrasp_drake.systems.arm_controller import ArmController, ArmGoal
+from adagrasp_drake.control.messages import ArmGoal
+from adagrasp_drake.systems.arm_controller import ArmController
 
 
 def test_a_trajectory_passes_its_waypoints_at_rest_at_both_ends_below_the_speed_limit():
@@ -46,7 +47,7 @@ def test_controller_holds_until_a_new_goal_then_moves_to_it_once():
     controller = ArmController(q0, period=0.01)
     context = controller.CreateDefaultContext()
     port = controller.GetInputPort("goal")
-    port.FixValue(context, AbstractValue.Make(None))
+    port.FixValue(context, AbstractValue.Make(ArmGoal()))
     simulator = Simulator(controller, context)
     simulator.AdvanceTo(0.05)
     # exact zeros: the held q_initial and the velocity the controller assigns when not moving

@@ -25,7 +25,8 @@ from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.paths import make_parser
 from adagrasp_drake.sim.actuation import add_gravity_feedforward, set_default_joint_positions
 from adagrasp_drake.robot.joints import actuated_joint_names
-from adagrasp_drake.systems.finger_controller import (HandCommand, HybridFingerController,
+from adagrasp_drake.control.messages import HandCommand
+from adagrasp_drake.systems.finger_controller import (HybridFingerController,
                                                       connect_finger_controller)
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 

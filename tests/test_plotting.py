@@ -7,7 +7,7 @@ import pytest
 from adagrasp_drake.sim import plotting
 from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
 from adagrasp_drake.robot.hand import FINGERS
-from adagrasp_drake.systems.supervisor import PHASES
+from adagrasp_drake.control.messages import Phase
 from adagrasp_drake.sim.trial import TrialLog
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -23,7 +23,7 @@ def synthetic_log(n: int = 400) -> TrialLog:
     t = np.arange(n) * PERIOD
     phase = np.zeros(n)
     for name, start in SCHEDULE:
-        phase[t >= start] = PHASES.index(name)
+        phase[t >= start] = Phase(name).index
     rng = np.random.default_rng(0)
     p0 = rng.uniform(-0.05, 0.05, size=(len(FINGERS), 3))
     direction = rng.normal(size=(len(FINGERS), 3))
@@ -83,7 +83,7 @@ def test_a_signal_of_the_wrong_width_raises_and_writes_nothing(tmp_path):
 
 def test_a_phase_outside_the_phases_raises_and_writes_nothing(tmp_path):
     log = synthetic_log()
-    log.signals["phase"][-1, 0] = len(PHASES)
+    log.signals["phase"][-1, 0] = len(Phase)
     with pytest.raises(ValueError, match="phase"):
         plotting.write_trial_plot(log, tmp_path / "trial.png")
     assert list(tmp_path.iterdir()) == []

@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import palm_over_object, solve_palm_pose
 from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
@@ -15,6 +17,18 @@ from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderN
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 
 TOUCH_FINGERS = ("thumb", "index", "middle", "ring")
+
+
+class RequestAt(LeafSystem):
+    """Outputs ``EstimateRequest()`` (nothing asked) before ``t_request`` and request 1 from it."""
+
+    def __init__(self, t_request: float):
+        super().__init__()
+        self.DeclareAbstractOutputPort(
+            "request", lambda: AbstractValue.Make(EstimateRequest()),
+            lambda context, out: out.set_value(EstimateRequest(
+                1 if context.get_time() >= t_request else 0)),
+            prerequisites_of_calc={self.time_ticket()})
 
 
 def _touch_scene():
@@ -49,8 +63,7 @@ def _touch_scene():
     builder.Connect(plant.get_state_output_port(scene.hand), estimator.GetInputPort("hand_state"))
     for name in ("in_contact", "p_FC", "n_F"):
         builder.Connect(sensor.GetOutputPort(name), estimator.GetInputPort(name))
-    request = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(
-        [0.0, 0.9, 10.0], np.vstack([[0.0, 1.0, 1.0], np.zeros((4, 3))]))))
+    request = builder.AddSystem(RequestAt(0.9))
     builder.Connect(request.get_output_port(), estimator.GetInputPort("request"))
     diagram = builder.Build()
     return scene, sensor, estimator, diagram
@@ -74,7 +87,7 @@ def touched():
 def test_estimate_from_kinematics_and_tactile_data_is_within_1_mm_of_the_pose_at_latching(touched):
     scene, estimator, context, X_WO_at_latch, _ = touched
     estimate = estimator.GetOutputPort("estimate").Eval(context)
-    assert estimate is not None and estimate.valid, estimate
+    assert estimate.valid, estimate
     assert len(estimate.contacts_used) >= 3
     # The sphere's centre shift at the latch, in the nominal object frame. (The fingers also
     # rolled it, which moves the frame origin at its bottom: the centre is what contacts see.)
@@ -103,13 +116,13 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     for name in ("arm_state", "hand_state", "in_contact", "p_FC", "n_F"):
         system.GetInputPort(name).FixValue(
             context, estimator.GetInputPort(name).Eval(live_context))
-    system.GetInputPort("request").FixValue(context, [0.0, 0.0, 0.0, 0.0, 0.0])
+    system.GetInputPort("request").FixValue(context, AbstractValue.Make(EstimateRequest()))
     simulator = Simulator(system, context)
     simulator.AdvanceTo(0.05)
     assert system.GetOutputPort("served_request").Eval(context)[0] == 0.0
-    assert system.GetOutputPort("estimate").Eval(context) is None
+    assert system.GetOutputPort("estimate").Eval(context) == NO_ESTIMATE
     assert not system.GetOutputPort("pose_error").Eval(context).any()
-    system.GetInputPort("request").FixValue(context, [4.0, 0.0, 0.0, 0.0, 0.0])
+    system.GetInputPort("request").FixValue(context, AbstractValue.Make(EstimateRequest(4)))
     simulator.AdvanceTo(0.1)
     first = system.GetOutputPort("estimate").Eval(context)
     assert system.GetOutputPort("served_request").Eval(context)[0] == 4.0
@@ -122,7 +135,7 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     context2 = again.CreateDefaultContext()
     for name in ("arm_state", "hand_state", "in_contact", "p_FC", "n_F"):
         again.GetInputPort(name).FixValue(context2, estimator.GetInputPort(name).Eval(live_context))
-    again.GetInputPort("request").FixValue(context2, [4.0, 0.0, 0.0, 0.0, 0.0])
+    again.GetInputPort("request").FixValue(context2, AbstractValue.Make(EstimateRequest(4)))
     Simulator(again, context2).AdvanceTo(0.05)
     second = again.GetOutputPort("estimate").Eval(context2)
     # exact: the same seed and the same inputs through the same code in one process

@@ -23,6 +23,7 @@ from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import solve_palm_pose
 from adagrasp_drake.robot.arm_motion import straight_palm_waypoints
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, FingerCommand, default_contact_force
+from adagrasp_drake.control.messages import HandCommand
 from adagrasp_drake.grasp.forces import GraspForceError
 from adagrasp_drake.grasp.kinematic_grasp import ApproachLine, GraspSimulator
 from adagrasp_drake.robot.finger_kinematics import FINGER, reachable_many
@@ -30,7 +31,6 @@ from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.grasp.planning import GraspPlan, grasp_quality, inside_a_face
 from adagrasp_drake.objects.pose import PoseError
 from adagrasp_drake.robot.joints import ARM_JOINTS
-from adagrasp_drake.systems.finger_controller import HandCommand
 
 OPEN_FLEX = 0.03
 """How far the open hand's proximal and middle joints stay flexed from their lower limits, rad:

@@ -50,7 +50,8 @@ from adagrasp_drake.systems.finger_controller import (
     connect_finger_controller,
 )
 from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderNoise
-from adagrasp_drake.systems.supervisor import GraspSupervisor, Strategy, initial_memory
+from adagrasp_drake.control.grasp_sequence import Strategy, initial_memory
+from adagrasp_drake.systems.supervisor import GraspSupervisor
 from adagrasp_drake.systems.tactile import TactileNoise, TactileSensor, connect_tactile_sensor
 from adagrasp_drake.sim.visualization import Visualization, add_visualization
 

@@ -17,7 +17,7 @@ import numpy as np
 from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
 from adagrasp_drake.robot.hand import FINGERS
 from adagrasp_drake.files import write_atomically
-from adagrasp_drake.systems.supervisor import PHASES
+from adagrasp_drake.control.messages import Phase
 
 if TYPE_CHECKING:
     from adagrasp_drake.sim.trial import TrialLog
@@ -44,10 +44,10 @@ def _check_log(log: TrialLog) -> np.ndarray:
             raise ValueError(f"trial log signal {name!r} has shape {shape}, expected "
                              f"({len(t)}, {width}) (one row per sample)")
     phase = np.asarray(log["phase"][:, 0], dtype=float)
-    last = len(PHASES) - 1
+    last = len(Phase) - 1
     if not (np.all(np.isfinite(phase)) and phase.min() > -0.5 and phase.max() < last + 0.5):
         raise ValueError(f"trial log signal 'phase' must hold indices in [0, {last}] "
-                         f"into PHASES, got values in [{phase.min()}, {phase.max()}]")
+                         f"of the supervisor's phases, got values in [{phase.min()}, {phase.max()}]")
     return t
 
 
@@ -117,7 +117,7 @@ def write_trial_plot(log: TrialLog, path: str | Path, *, title: str = "") -> Pat
     the ``phase`` signal. The file is written through a temporary file in the same folder, so
     nothing is created on error. Raises ``ValueError`` for an empty log, a missing or misshapen
     signal (``phase``, ``p_BC_commanded``, ``normal_force``, ``state_function``), phase values
-    outside ``PHASES``, or a folder that does not exist.
+    outside the phases' indices, or a folder that does not exist.
     """
     path = Path(path)
     if not path.parent.is_dir():

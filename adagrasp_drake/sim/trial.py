@@ -49,7 +49,7 @@ from adagrasp_drake.manifest import run_manifest
 from adagrasp_drake.grasp.planning import grasp_quality
 from adagrasp_drake.sim.scenario import Scenario
 from adagrasp_drake.sim.scene import real_object
-from adagrasp_drake.systems.supervisor import PHASES
+from adagrasp_drake.control.messages import Phase
 
 SLIP_LIMIT = 0.010
 """Largest motion of the object relative to the palm while lifted, m."""
@@ -83,7 +83,7 @@ class TrialLog:
         return self.signals[name]
 
     def phase_names(self) -> list[str]:
-        return [PHASES[int(round(k))] for k in self.signals["phase"][:, 0]]
+        return [Phase.at(int(round(k))).value for k in self.signals["phase"][:, 0]]
 
 
 @dataclass
@@ -322,8 +322,8 @@ def _collect_log(grasp: GraspDiagram, context) -> TrialLog:
 def _first_starts(memory) -> dict[str, float]:
     """When each phase the supervisor went through first began, s."""
     starts: dict[str, float] = {}
-    for name, start, _ in memory.log:
-        starts.setdefault(name, start)
+    for phase, start, _ in memory.log:
+        starts.setdefault(phase.value, start)
     return starts
 
 
@@ -379,7 +379,7 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     fingers, dq = _final_contacts(grasp, log, poses[-1], plant, plant_context, simulated)
     fault_text = _fault_text(faults)
     lift_target = scenario.sequence.lift_mm / 1000.0
-    reason = memory.outcome if memory.phase == "failed" else None
+    reason = memory.outcome if memory.phase is Phase.FAILED else None
     if failure is not None:
         reason = failure_reason
     elif reason is None:
@@ -408,8 +408,9 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
         decisions=list(memory.decisions), success=reason is None, failure_reason=reason,
         final_dq=None if dq is None else round(dq, 6), fingers_in_contact=fingers,
         object_lift_mm=round(lift * 1000.0, 2), pregrasp_object_shift_mm=round(shift * 1000, 2),
-        phases=[{"name": n, "start": round(a, 3), "end": round(b, 3)} for n, a, b in memory.log]
-        + [{"name": memory.phase, "start": round(memory.phase_start, 3),
+        phases=[{"name": p.value, "start": round(a, 3), "end": round(b, 3)}
+                for p, a, b in memory.log]
+        + [{"name": memory.phase.value, "start": round(memory.phase_start, 3),
             "end": round(end_time, 3)}],
         palm_contact=palm_contact, sim_time_s=round(end_time, 3), wall_time_s=wall_time,
         notes=list(memory.notes) + ([f"{failure_reason.replace('_', ' ')}: {failure}"]

@@ -1,11 +1,12 @@
 """ArmController: follow the joint trajectory the supervisor sends, through the arm's position loop.
 
-The ``goal`` input holds an :class:`ArmGoal` (an id and joint-angle waypoints). When a goal with a
-new id arrives, the next periodic update starts a trajectory (:func:`adagrasp_drake.robot.arm_motion.
-joint_trajectory`) from where the arm is commanded to be at that instant to the goal's last
-waypoint, at rest at both ends. The output is the desired arm state ``[q_d; v_d]`` for
-``plant.get_desired_state_input_port(arm)``: the trajectory and its derivative at the context's
-time, or the last commanded position when no motion is under way. ``done`` is 1 once the current
+The ``goal`` input holds an :class:`~adagrasp_drake.control.messages.ArmGoal` (an id and
+joint-angle waypoints). When a goal with a new id arrives, the next periodic update starts a
+trajectory (:func:`adagrasp_drake.robot.arm_motion.joint_trajectory`) from where the arm is
+commanded to be at that instant to the goal's last waypoint, at rest at both ends. The output is
+the desired arm state ``[q_d; v_d]`` for ``plant.get_desired_state_input_port(arm)``: the
+trajectory and its derivative at the context's time, or the last commanded position when no
+motion is under way. ``done`` is 1 once the current
 trajectory has ended, ``goal_id`` the id of the goal it serves (0 before the first).
 """
 
@@ -18,28 +19,9 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from pydrake.trajectories import PiecewisePolynomial
 
-from adagrasp_drake.robot.arm_motion import MAX_JOINT_SPEED, joint_trajectory
+from adagrasp_drake.control.messages import ArmGoal
+from adagrasp_drake.robot.arm_motion import joint_trajectory
 from adagrasp_drake.robot.joints import ARM_JOINTS
-
-
-@dataclass(frozen=True)
-class ArmGoal:
-    """A motion request: ``goal_id`` (increase it for every new motion) and joint-angle
-    ``waypoints`` (K x 7, rad, in ``ARM_JOINTS`` order; the first is the start of the motion's
-    path after the current commanded position), the peak joint speed (rad/s) and the shortest
-    duration (s) of the motion."""
-
-    goal_id: int
-    waypoints: np.ndarray
-    max_speed: float = MAX_JOINT_SPEED
-    min_duration: float = 0.0
-
-    def __post_init__(self):
-        q = np.atleast_2d(np.asarray(self.waypoints, dtype=float))
-        if q.shape[1] != len(ARM_JOINTS) or not np.all(np.isfinite(q)):
-            raise ValueError(f"ArmGoal.waypoints must be finite rows of {len(ARM_JOINTS)} joint "
-                             f"angles, got shape {q.shape}")
-        object.__setattr__(self, "waypoints", q)
 
 
 @dataclass(frozen=True)
@@ -72,8 +54,9 @@ class _Motion:
 class ArmController(LeafSystem):
     """Trajectory follower for the arm (see the module docstring).
 
-    ``q_initial`` (7, rad) is held until the first goal. Inputs: ``goal`` (abstract ArmGoal or
-    None). Outputs: ``desired_state`` (14), ``done`` (1), ``goal_id`` (1).
+    ``q_initial`` (one angle per arm joint, rad) is held until the first goal. Inputs: ``goal``
+    (abstract ArmGoal; ``ArmGoal()`` asks for no motion). Outputs: ``desired_state`` ([q; v]),
+    ``done`` (1), ``goal_id`` (1).
     """
 
     def __init__(self, q_initial, *, period: float = 0.01):
@@ -83,7 +66,7 @@ class ArmController(LeafSystem):
             raise ValueError(f"q_initial must be {len(ARM_JOINTS)} finite joint angles (rad)")
         if not np.isfinite(period) or period <= 0:
             raise ValueError(f"arm controller period must be > 0 s, got {period!r}")
-        self._goal_port = self.DeclareAbstractInputPort("goal", AbstractValue.Make(None))
+        self._goal_port = self.DeclareAbstractInputPort("goal", AbstractValue.Make(ArmGoal()))
         self._motion = self.DeclareAbstractState(AbstractValue.Make(_Motion(0, q0)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._motion), self.time_ticket()}
@@ -100,7 +83,7 @@ class ArmController(LeafSystem):
     def _update(self, context: Context, state: State) -> None:
         goal = self._goal_port.Eval(context)
         motion = self._held(context)
-        if goal is None or goal.goal_id <= motion.goal_id:
+        if goal.goal_id <= motion.goal_id:
             return
         t = context.get_time()
         trajectory = joint_trajectory(np.vstack([motion.position(t), goal.waypoints]), t,

@@ -15,48 +15,24 @@ the object frame with ``X_PB = hand.FINGER_BASES[finger]`` and the palm pose.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from adagrasp_drake.robot import hand
-from adagrasp_drake.control.finger_control import ControlGains, FingerCommand, FingerState, step
+from adagrasp_drake.control.finger_control import ControlGains, FingerState, step
+from adagrasp_drake.control.messages import HandCommand
 from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.robot.joints import actuated_joint_names
-
-
-class HandCommand:
-    """One :class:`FingerCommand` per finger of ``hand.FINGERS``; fingers left out idle.
-
-    Raises ValueError for an unknown finger name or a value that is not a FingerCommand.
-    """
-
-    def __init__(self, fingers: Mapping[str, FingerCommand] | None = None):
-        fingers = dict(fingers or {})
-        unknown = [f for f in fingers if f not in hand.FINGERS]
-        if unknown:
-            raise ValueError(f"hand command: unknown fingers {unknown}; expected {hand.FINGERS}")
-        for f, c in fingers.items():
-            if not isinstance(c, FingerCommand):
-                raise ValueError(f"hand command for {f} must be a FingerCommand, got {c!r}")
-        self.fingers = {f: fingers.get(f, FingerCommand()) for f in hand.FINGERS}
-
-    def __getitem__(self, finger: str) -> FingerCommand:
-        return self.fingers[finger]
-
-    def replace(self, **fingers: FingerCommand) -> HandCommand:
-        """A copy with the given fingers' commands replaced."""
-        return HandCommand({**self.fingers, **fingers})
 
 
 class HybridFingerController(LeafSystem):
     """The hybrid impedance/force controller of the five fingers (see the module docstring).
 
     Inputs: ``hand_state`` (the plant's ``get_state_output_port(hand)``), ``normal_force`` (5, N,
-    the TactileSensor's), ``command`` (abstract, :class:`HandCommand`). Outputs:
+    the TactileSensor's), ``command`` (abstract,
+    :class:`~adagrasp_drake.control.messages.HandCommand`). Outputs:
     ``desired_state`` (30 = [q_d; v_d] in the order of the hand's actuators, for
     ``plant.get_desired_state_input_port(hand)``), ``state_function`` (5: 0 free, 1 contact,
     2 grasp, -1 missed) and ``p_BC_commanded`` (15, m, each finger's commanded fingertip centre in

@@ -1,13 +1,14 @@
 """ContactPoseEstimator: latch the pre-grasp contacts on request and fit the object pose error.
 
-The supervisor raises ``request`` = [id, components, c_dx, c_dy, c_dθ] (``id`` a counter,
-``components`` 0 for all of dx, dy, dθ, 1 for the angle stage, 2 for the position stage of the
-paper's two-stage use; ``c`` the error the arm has already compensated, m and rad, so that the fit
-starts from, and the position stage holds the angle of, the pose the strategy now believes in). At
-its next periodic update the estimator takes the touching fingertips' contacts through the
-measured joint angles (:mod:`adagrasp_drake.sensing.contact_kinematics`), fits the pose error relative to
-``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds the
-result, expressed again relative to the nominal pose (``c`` then the fit), until the next request.
+The supervisor raises ``request``, an :class:`~adagrasp_drake.control.messages.EstimateRequest`
+(an id counting the requests, the components to fit, and ``c``, the error the arm has already
+compensated, so that the fit starts from, and the position stage holds the angle of, the pose the
+strategy now believes in). At its next periodic update the estimator takes the touching
+fingertips' contacts through the measured joint angles
+(:mod:`adagrasp_drake.sensing.contact_kinematics`), fits the pose error relative to
+``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds
+the result, expressed again relative to the nominal pose (``c`` then the fit), until the next
+request.
 Only joint and tactile measurements enter; the object's true pose is never an input.
 """
 
@@ -21,13 +22,10 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
+from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest
 from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, world_contacts
 from adagrasp_drake.sensing.estimation import Contact, PoseErrorEstimate, estimate_pose_error
 from adagrasp_drake.objects import ObjectModel
-from adagrasp_drake.objects.pose import PoseError
-
-COMPONENTS = ("all", "angle", "position")
-"""The ``components`` code of the request input, by index."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +34,7 @@ class Latched:
 
     request_id: int = 0
     contacts: tuple[Contact, ...] = ()
-    estimate: PoseErrorEstimate | None = None
+    estimate: PoseErrorEstimate = NO_ESTIMATE
 
     def __deepcopy__(self, memo) -> Latched:
         return self  # immutable: Drake's state copies need not duplicate it
@@ -59,8 +57,9 @@ class ContactPoseEstimator(LeafSystem):
     """Pose-error estimator (see the module docstring).
 
     Inputs: ``arm_state``, ``hand_state`` (the plant's per-instance state outputs, [q; v]),
-    ``in_contact``, ``p_FC``, ``n_F`` (the TactileSensor's outputs), ``request`` (5).
-    Outputs: ``estimate`` (abstract ``PoseErrorEstimate`` or None), ``pose_error`` (5: dx m,
+    ``in_contact``, ``p_FC``, ``n_F`` (the TactileSensor's outputs), ``request`` (abstract
+    ``EstimateRequest``). Outputs: ``estimate`` (abstract ``PoseErrorEstimate``, ``NO_ESTIMATE``
+    before the first answer), ``pose_error`` (5: dx m,
     dy m, dθ rad, valid 0/1, residual RMS m), ``served_request`` (1: the id answered).
     """
 
@@ -83,11 +82,12 @@ class ContactPoseEstimator(LeafSystem):
         self._in_contact_port = self.DeclareVectorInputPort("in_contact", n_fingers)
         self._p_port = self.DeclareVectorInputPort("p_FC", 3 * n_fingers)
         self._n_port = self.DeclareVectorInputPort("n_F", 3 * n_fingers)
-        self._request_port = self.DeclareVectorInputPort("request", 5)
+        self._request_port = self.DeclareAbstractInputPort(
+            "request", AbstractValue.Make(EstimateRequest()))
         self._latched = self.DeclareAbstractState(AbstractValue.Make(Latched()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
-            "estimate", lambda: AbstractValue.Make(None), self._calc_estimate,
+            "estimate", lambda: AbstractValue.Make(NO_ESTIMATE), self._calc_estimate,
             prerequisites_of_calc={self.abstract_state_ticket(self._latched)})
         self.DeclareVectorOutputPort(
             "pose_error", 5, self._calc_pose_error,
@@ -101,36 +101,31 @@ class ContactPoseEstimator(LeafSystem):
         return context.get_abstract_state(self._latched).get_value()
 
     def _update(self, context: Context, state: State) -> None:
-        request_id, code, *compensated = self._request_port.Eval(context)
-        request_id = int(round(request_id))
-        if request_id <= self._held(context).request_id:
+        request = self._request_port.Eval(context)
+        if request.request_id <= self._held(context).request_id:
             return
-        components = COMPONENTS[int(round(code))]
         n_arm = self._kinematics.num_arm_positions
         n_hand = self._kinematics.num_hand_positions
-        rng = np.random.default_rng([self._noise.seed, request_id])
+        rng = np.random.default_rng([self._noise.seed, request.request_id])
         contacts = world_contacts(
             self._kinematics,
             self._arm_port.Eval(context)[:n_arm], self._hand_port.Eval(context)[:n_hand],
             self._in_contact_port.Eval(context), self._p_port.Eval(context),
             self._n_port.Eval(context), encoder_sigma=self._noise.sigma, rng=rng)
-        base = PoseError(*map(float, compensated))
+        base = request.compensated
         estimate = estimate_pose_error(self._object,
                                        self._X_WO_nominal.multiply(base.transform()), contacts,
-                                       components=components)
+                                       components=request.components)
         if estimate.valid:
             total = base.then(estimate.as_pose_error())
             estimate = replace(estimate, dx=total.dx, dy=total.dy, dtheta=total.dtheta)
         state.get_mutable_abstract_state(self._latched).set_value(
-            Latched(request_id, tuple(contacts), estimate))
+            Latched(request.request_id, tuple(contacts), estimate))
 
     def _calc_estimate(self, context: Context, out: AbstractValue) -> None:
         out.set_value(self._held(context).estimate)
 
     def _calc_pose_error(self, context: Context, out: BasicVector) -> None:
         estimate = self._held(context).estimate
-        if estimate is None:
-            out.SetFromVector(np.zeros(5))
-            return
         out.SetFromVector([estimate.dx, estimate.dy, estimate.dtheta,
                            1.0 if estimate.valid else 0.0, estimate.residual_rms])
