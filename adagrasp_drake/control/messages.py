@@ -56,9 +56,10 @@ class HandCommand:
 @dataclass(frozen=True)
 class ArmGoal:
     """A motion request: ``goal_id`` (increase it for every new motion) and joint-angle
-    ``waypoints`` (K x 7, rad, in ``ARM_JOINTS`` order; the first is the start of the motion's
-    path after the current commanded position), the peak joint speed (rad/s) and the shortest
-    duration (s) of the motion. ``ArmGoal()`` (id 0, no waypoints) asks for no motion."""
+    ``waypoints`` (K rows of one angle per arm joint, rad, in ``ARM_JOINTS`` order; the first is
+    the start of the motion's path after the current commanded position), the peak joint speed
+    (rad/s) and the shortest duration (s) of the motion. ``ArmGoal()`` (id 0, no waypoints) asks
+    for no motion. Raises ValueError unless the waypoints are finite rows of that width."""
 
     goal_id: int = 0
     waypoints: np.ndarray = field(default_factory=lambda: np.zeros((0, len(ARM_JOINTS))))
