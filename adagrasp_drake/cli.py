@@ -29,7 +29,7 @@ class UsageError(ValueError):
 
 
 def load_scene_config(path: str | Path) -> SceneConfig:
-    """A :class:`SceneConfig` from a YAML file; unknown keys and wrong types raise ``ValueError``."""
+    """A :class:`SceneConfig` from a YAML file; unknown keys and wrong types raise ValueError."""
     from pydrake.common.yaml import yaml_load_typed
 
     from adagrasp_drake.sim.scene import SceneConfig
@@ -159,7 +159,8 @@ def _cmd_plans(args: argparse.Namespace) -> int:
 def _finite(name: str, value: float, low: float, high: float, unit: str) -> float:
     """``value`` if it is finite and within (low, high], else a UsageError naming ``name``."""
     if not (math.isfinite(value) and low < value <= high):
-        raise UsageError(f"{name} = {value:g} must be a finite number in ({low:g}, {high:g}] {unit}")
+        raise UsageError(f"{name} = {value:g} must be a finite number in "
+                         f"({low:g}, {high:g}] {unit}")
     return value
 
 
@@ -173,7 +174,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     per_side = 2 * math.floor(range_mm / step_mm + 1e-9) + 1
     if per_side > maps.MAX_SQUARES_PER_SIDE:
         raise UsageError(f"--step-mm = {step_mm:g} gives {per_side} squares per side for "
-                         f"--range-mm {range_mm:g}; at most {maps.MAX_SQUARES_PER_SIDE} are allowed")
+                         f"--range-mm {range_mm:g}; at most "
+                         f"{maps.MAX_SQUARES_PER_SIDE} are allowed")
     obj = objects.get(args.object)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -207,7 +209,8 @@ def _cmd_compensation(args: argparse.Namespace) -> int:
     print(f"wrote {out}: {len(table.objects)} objects, {len(table.failures)} failed to plan")
     for rule in table.objects:
         theta = "" if rule.theta_eps_deg is None else f", theta_eps {rule.theta_eps_deg:g} deg"
-        print(f"  {rule.object:<24} eps1 {rule.eps1_mm:6.2f} mm, eps2 {rule.eps2_mm:6.2f} mm{theta}")
+        print(f"  {rule.object:<24} eps1 {rule.eps1_mm:6.2f} mm, "
+              f"eps2 {rule.eps2_mm:6.2f} mm{theta}")
     for failure in table.failures:
         print(f"  {failure.object:<24} no plan: {failure.reason}")
     return 0

@@ -1,4 +1,4 @@
-"""Where the shipped models live (a source checkout or an installed wheel), and a parser for them."""
+"""Where the shipped models live (source checkout or installed wheel), and a parser for them."""
 
 from pathlib import Path
 

@@ -199,7 +199,8 @@ def markdown(summary: Summary) -> str:
     out += _md_table(success_table(summary))
     unfinished = summary.total().unfinished
     out += ["", f"Trials that did not finish (error, timeout, crash; counted as failures): "
-                f"{unfinished}.", "", "## Estimation error (first estimate of each component vs truth)", ""]
+                f"{unfinished}.", "",
+            "## Estimation error (first estimate of each component vs truth)", ""]
     rows = [["shape", "estimates", "position mean mm", "position max mm", "angle mean deg",
              "angle max deg"]]
     for shape, stats in sorted(summary.estimation.items()):

@@ -65,10 +65,10 @@ COLUMNS = ("key", "config_hash", "object", "error_range", "trial_index", "strate
 
 @dataclass(frozen=True)
 class TrialRow:
-    """One stored trial. ``result`` is the trial's JSON result (None unless ``done``);
-    ``error`` what went wrong otherwise; ``scenario`` the trial's whole scenario
-    (``adagrasp_drake.sim.scenario.plain_data``; None in stores written before it was kept). Times are ISO 8601
-    UTC, durations s."""
+    """One stored trial. ``result`` is the trial's JSON result (None unless ``done``); ``error``
+    what went wrong otherwise; ``scenario`` the trial's whole scenario
+    (``adagrasp_drake.sim.scenario.plain_data``; None in stores written before it was kept). Times
+    are ISO 8601 UTC, durations s."""
 
     key: str
     config_hash: str

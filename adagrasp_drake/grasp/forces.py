@@ -1,15 +1,15 @@
 """Grasp force distribution: fingertip normal forces that hold an object against its weight.
 
 Each contact force is a non-negative combination ``f_i = sum_j beta_ij f_ij`` of the linearised
-friction-cone edges of :func:`adagrasp_drake.grasp.quality.primitive_wrenches` (the same edges as the
-Q-distance). An edge's normal component is 1, so contact ``i`` presses with the normal force
+friction-cone edges of :func:`adagrasp_drake.grasp.quality.primitive_wrenches` (the same edges as
+the Q-distance). An edge's normal component is 1, so contact ``i`` presses with the normal force
 ``F_i = sum_j beta_ij``. The forces must balance ``safety_factor`` times the object's weight in all
 six wrench components (forces, and torques about the centre of mass, where the weight acts), keep
 every ``F_i`` in ``[min_force, max_force]`` and, among those, use the smallest largest normal force;
 ties are broken by the smallest total normal force (a second LP), so no finger squeezes more than it
 must. Both are linear programs solved with HiGHS. A thumb opposing four fingers balances their
-inward push and typically carries the largest normal force; the LP decides how much, no closed
-form is assumed.
+inward push and typically carries the largest normal force; the LP decides how much, no closed form
+is assumed.
 """
 
 from __future__ import annotations
@@ -44,8 +44,10 @@ class GraspForces:
     safety_factor: float
 
 
-def _force_lp(wrenches: np.ndarray, count: int, load: np.ndarray, min_force: float, ceiling, total: bool):
-    """The HiGHS LP over edge weights and ``t``: balance ``load``, ``min_force <= F_i <= t <= ceiling``.
+def _force_lp(
+    wrenches: np.ndarray, count: int, load: np.ndarray, min_force: float, ceiling, total: bool
+):
+    """HiGHS LP over edge weights and ``t``: balance ``load``, ``min_force <= F_i <= t <= ceiling``.
 
     Minimises ``t`` (the largest normal force) or, with ``total``, the sum of the normal forces.
     ``ceiling`` None means no upper limit.
@@ -86,10 +88,10 @@ def grasp_forces(
     coefficient (linearised with ``n_edges`` cone edges), ``mass`` (kg) and ``center`` (m) the
     object's mass and centre of mass, ``gravity`` (m/s^2) the gravity vector. The contact forces
     balance ``-safety_factor * mass * gravity`` in force and torque about ``center``, lie in their
-    cones, have normal components in ``[min_force, max_force]`` (N) and minimise the largest one (see
-    the module docstring). Raises GraspForceError when no such forces exist, saying whether the
-    object is too heavy for ``max_force`` (and what the grasp would need) or the contacts cannot hold
-    the load at all; ValueError naming the field for bad input (as
+    cones, have normal components in ``[min_force, max_force]`` (N) and minimise the largest one
+    (see the module docstring). Raises GraspForceError when no such forces exist, saying whether the
+    object is too heavy for ``max_force`` (and what the grasp would need) or the contacts cannot
+    hold the load at all; ValueError naming the field for bad input (as
     :func:`adagrasp_drake.grasp.quality.primitive_wrenches`, a non-positive or non-finite mass, a
     ``safety_factor`` below 1, ``max_force <= 0`` or ``min_force`` outside ``[0, max_force]``).
     """
@@ -100,7 +102,9 @@ def grasp_forces(
     max_force = _as_scalar("max_force", max_force, low=0.0, low_inclusive=False)
     min_force = _as_scalar("min_force", min_force, low=0.0, low_inclusive=True)
     if min_force > max_force:
-        raise ValueError(f"min_force must be in [0, max_force = {max_force!r}] N, got {min_force!r}")
+        raise ValueError(
+            f"min_force must be in [0, max_force = {max_force!r}] N, got {min_force!r}"
+        )
     points = _as_float_array("points", points, (None, 3))
     # Torques in units of force: scale by the grasp's size so HiGHS sees rows of similar magnitude.
     length = float(np.sqrt(np.einsum("ij,ij->i", points - center, points - center).max())) or 1.0
@@ -140,13 +144,13 @@ def _raise_infeasible(wrenches, count, load, mass, safety_factor, max_force, min
     unlimited = _force_lp(wrenches, count, load, min_force, None, total=False)
     if unlimited.status == 0:
         raise GraspForceError(
-            f"too heavy: holding {held} needs a normal force of {unlimited.x[-1]:.4g} N on some contact, "
-            f"above max_force = {max_force:g} N"
+            f"too heavy: holding {held} needs a normal force of {unlimited.x[-1]:.4g} N on some "
+            f"contact, above max_force = {max_force:g} N"
         )
     if min_force > 0.0 and _force_lp(wrenches, count, load, 0.0, None, total=False).status == 0:
         raise GraspForceError(
-            f"the contacts can hold {held} only with some normal force below min_force = {min_force:g} N: "
-            "they cannot squeeze the object (not force closure)"
+            f"the contacts can hold {held} only with some normal force below min_force = "
+            f"{min_force:g} N: they cannot squeeze the object (not force closure)"
         )
     raise GraspForceError(
         f"the contacts cannot balance {held} within their friction cones at any normal forces "

@@ -19,19 +19,19 @@ How it is computed (:func:`q_distance`):
    for all ``k``. SciPy's NNLS can stop early on degenerate input (a single contact here,
    scipy/scipy#25389), so when the certificate fails Wolfe's nearest-point method answers. Outside,
    the ball answer is ``|x*|``; the cube and cross-polytope answers come from a HiGHS LP.
-2. *Inside.* The active wrenches of that solve form a simplex that contains the origin (extended to a
-   full-dimensional one if needed, which also detects an affine rank below 6: then ``dQ = 0``). An
+2. *Inside.* The active wrenches of that solve form a simplex that contains the origin (extended to
+   a full-dimensional one if needed, which also detects an affine rank below 6: then ``dQ = 0``). An
    expanding polytope (EPA) grows it inside ``W``: take the facet with the smallest ``-b / h_Q(a)``,
    ask ``W`` for its support point along the facet normal, and if that point lies beyond the facet,
    replace the facets it sees by the cone from their horizon. Each new facet's hyperplane is the
-   member of the pencil through its horizon ridge that passes the new point, a combination of the two
-   facets sharing that ridge (no linear solve). The polytope stays inside ``W``, so its Q-depth never
-   exceeds ``W``'s; when the chosen facet has no wrench beyond it, it supports ``W`` and the depths
-   are equal. The winning facet is recomputed exactly from its six vertices before it is accepted.
-   Only the wrenches near the nearest facet ever enter (about 18 of 40 for five contacts), so this
-   is several times faster than enumerating every facet with Qhull. If the facet structure fails a
-   check (a ridge not shared by exactly two facets, a drifted normal, a flat start), the full Qhull
-   enumeration of :func:`q_distance_reference` answers instead.
+   member of the pencil through its horizon ridge that passes the new point, a combination of the
+   two facets sharing that ridge (no linear solve). The polytope stays inside ``W``, so its Q-depth
+   never exceeds ``W``'s; when the chosen facet has no wrench beyond it, it supports ``W`` and the
+   depths are equal. The winning facet is recomputed exactly from its six vertices before it is
+   accepted. Only the wrenches near the nearest facet ever enter (about 18 of 40 for five contacts),
+   so this is several times faster than enumerating every facet with Qhull. If the facet structure
+   fails a check (a ridge not shared by exactly two facets, a drifted normal, a flat start), the
+   full Qhull enumeration of :func:`q_distance_reference` answers instead.
 
 Distances within ``1e-12`` times the largest wrench norm of zero are returned as exactly 0 (the
 boundary: not force closure).
@@ -47,7 +47,7 @@ from scipy.optimize import linprog, nnls
 from scipy.spatial import ConvexHull
 
 Q_SHAPES = ("ball", "cube", "cross")
-"""The unit balls ``Q`` a Q-distance can be measured with: L2 ball, cube (L∞), cross-polytope (L1)."""
+"""The unit balls ``Q`` a Q-distance can use: L2 ball, cube (L∞), cross-polytope (L1)."""
 
 _ZERO_TOL = 1e-12
 """Distances below this fraction of the largest wrench norm count as 0 (origin on the boundary)."""
@@ -67,12 +67,13 @@ _OMIT = np.array([[i for i in range(7) if i != j] for j in range(7)])
 
 
 def _as_float_array(field: str, value, shape: tuple[int | None, ...]) -> np.ndarray:
-    """``value`` as a float array of ``shape`` (None: any length >= 1), else a ValueError naming it."""
+    """``value`` as a float array of ``shape`` (None: any length > 0), else ValueError naming it."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"{field} must be a numeric array of shape {_shape_text(shape)}") from None
-    if array.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, array.shape)):
+    if array.ndim != len(shape) or any(s is not None and s != a
+                                       for s, a in zip(shape, array.shape)):
         raise ValueError(f"{field} must have shape {_shape_text(shape)}, got {array.shape}")
     if array.size == 0:
         raise ValueError(f"{field} must not be empty, got shape {array.shape}")
@@ -114,7 +115,8 @@ def _validated_contacts(points, normals, mu, n_edges) -> tuple[np.ndarray, np.nd
     points = _as_float_array("points", points, (None, 3))
     normals = _as_float_array("normals", normals, (None, 3))
     if len(normals) != len(points):
-        raise ValueError(f"normals must have one row per point: {len(normals)} normals, {len(points)} points")
+        raise ValueError(f"normals must have one row per point: {len(normals)} normals, "
+                         f"{len(points)} points")
     lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
     worst = int(np.argmax(np.abs(lengths - 1.0)))
     if abs(lengths[worst] - 1.0) > _NORMAL_TOL:
@@ -128,7 +130,7 @@ def _validated_contacts(points, normals, mu, n_edges) -> tuple[np.ndarray, np.nd
 
 @lru_cache(maxsize=16)
 def _edge_basis(n_edges: int) -> np.ndarray:
-    """Rows ``[1, cos theta_j, sin theta_j]``, ``theta_j = 2 pi j / n_edges``: an n_edges x 3 array."""
+    """Rows ``[1, cos theta_j, sin theta_j]`` with ``theta_j = 2 pi j / n_edges``, n_edges x 3."""
     theta = 2.0 * np.pi * np.arange(n_edges) / n_edges
     basis = np.column_stack((np.ones(n_edges), np.cos(theta), np.sin(theta)))
     basis.flags.writeable = False
@@ -140,7 +142,7 @@ _PREVIOUS = np.array([2, 0, 1])
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Cross product along the last axis, broadcasting (``np.cross`` costs more for small arrays)."""
+    """Cross product along the last axis, broadcasting (``np.cross`` is slower for small arrays)."""
     u_next, u_previous = u.take(_NEXT, axis=-1), u.take(_PREVIOUS, axis=-1)
     return u_next * v.take(_PREVIOUS, axis=-1) - u_previous * v.take(_NEXT, axis=-1)
 
@@ -172,10 +174,10 @@ def _wrenches(points, normals, mu, center, torque_scale, n_edges) -> np.ndarray:
 def primitive_wrenches(points, normals, mu, *, center, torque_scale, n_edges=8) -> np.ndarray:
     """The primitive contact wrenches of a grasp, an (N * n_edges) x 6 array, contact-major.
 
-    ``points`` (N x 3, m) are the contact points, ``normals`` (N x 3) the *inward* unit normals (into
-    the object, the direction the finger pushes), ``mu`` the Coulomb coefficient, ``center`` (m) the
-    object's centre of mass and ``torque_scale`` (1/m) the torque scale ``1/rho``, ``rho`` the
-    object's largest distance from ``center``. Row ``i * n_edges + j`` is
+    ``points`` (N x 3, m) are the contact points, ``normals`` (N x 3) the *inward* unit normals
+    (into the object, the direction the finger pushes), ``mu`` the Coulomb coefficient, ``center``
+    (m) the object's centre of mass and ``torque_scale`` (1/m) the torque scale ``1/rho``, ``rho``
+    the object's largest distance from ``center``. Row ``i * n_edges + j`` is
     ``[f_ij ; torque_scale (p_i - c) x f_ij]`` with the cone edge
     ``f_ij = n_i + mu (cos theta_j t1_i + sin theta_j t2_i)``, ``theta_j = 2 pi j / n_edges``
     (normal component 1, not normalised), ``t1 = normalize(n x a)``, ``a = e_x`` unless
@@ -194,7 +196,7 @@ def _validated_wrenches(wrenches) -> np.ndarray:
 
 
 def _support(normals: np.ndarray, q: str) -> np.ndarray:
-    """The support function h_Q of the unit ``q`` at each row of ``normals`` (rows of unit length)."""
+    """The support function h_Q of the unit ``q`` at each row of ``normals`` (unit-length rows)."""
     if q == "ball":
         return np.ones(len(normals))
     if q == "cube":
@@ -203,7 +205,7 @@ def _support(normals: np.ndarray, q: str) -> np.ndarray:
 
 
 def _affine_projection(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The point of the affine hull of ``points`` (k x 6) nearest the origin, and its affine weights."""
+    """The point of aff(``points``) (k x 6) nearest the origin, and its affine weights."""
     if len(points) == 1:
         return points[0].copy(), np.ones(1)
     base = points[0]
@@ -229,8 +231,8 @@ def _nearest_point_wolfe(w: np.ndarray, scale: float) -> tuple[np.ndarray, np.nd
     Wolfe (1976), "Finding the nearest point in a polytope": keep a corral of affinely independent
     wrenches whose affine projection of the origin lies inside their hull; add the wrench that most
     violates the optimality certificate, and when the new projection leaves the hull, step back to
-    its boundary and drop the wrenches whose weight vanishes. Exact up to rounding (the result is the
-    projection onto the final corral's affine hull); used when the NNLS answer fails its check.
+    its boundary and drop the wrenches whose weight vanishes. Exact up to rounding (the result is
+    the projection onto the final corral's affine hull); used when the NNLS answer fails its check.
     """
     squares = np.einsum("ij,ij->i", w, w)
     corral = [int(squares.argmin())]
@@ -269,11 +271,11 @@ def _nearest_point(w: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]
     """The point of conv(w) nearest the origin and the indices of the wrenches it combines.
 
     First non-negative least squares on the columns ``(w_k, 1)`` with target ``(0, 1)`` (see the
-    module docstring), polished by projecting the origin onto the affine hull of the active wrenches;
-    the answer is accepted only with its optimality certificate (:func:`_is_nearest`) or when it is
-    within the zero tolerance of the origin (a point of the hull, so the origin is in it). SciPy's
-    NNLS can stop at a suboptimal point on degenerate input (scipy/scipy#25389: it does here for a
-    single contact), so otherwise Wolfe's method answers.
+    module docstring), polished by projecting the origin onto the affine hull of the active
+    wrenches; the answer is accepted only with its optimality certificate (:func:`_is_nearest`) or
+    when it is within the zero tolerance of the origin (a point of the hull, so the origin is in
+    it). SciPy's NNLS can stop at a suboptimal point on degenerate input (scipy/scipy#25389: it does
+    here for a single contact), so otherwise Wolfe's method answers.
     """
     k = len(w)
     system = np.empty((7, k))
@@ -309,12 +311,7 @@ def _outside_distance_lp(w: np.ndarray, q: str) -> float:
     a_ub = np.block([[w.T, slack], [-w.T, slack]])
     a_eq = np.concatenate((np.ones(k), np.zeros(extra)))[None]
     result = linprog(
-        cost,
-        A_ub=a_ub,
-        b_ub=np.zeros(12),
-        A_eq=a_eq,
-        b_eq=[1.0],
-        bounds=(0.0, None),
+        cost, A_ub=a_ub, b_ub=np.zeros(12), A_eq=a_eq, b_eq=[1.0], bounds=(0.0, None),
         method="highs",
         options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
     )
@@ -380,7 +377,8 @@ def _depths(planes: np.ndarray, q: str) -> np.ndarray:
 @lru_cache(maxsize=16)
 def _vertex_hashes(k: int) -> np.ndarray:
     """Fixed pseudo-random 64-bit hashes of the wrench indices 0..k-1 (ridge keys in the EPA)."""
-    hashes = np.random.default_rng(20030915).integers(0, 2**64, size=k, dtype=np.uint64, endpoint=False)
+    hashes = np.random.default_rng(20030915).integers(0, 2**64, size=k, dtype=np.uint64,
+                                                      endpoint=False)
     hashes.flags.writeable = False
     return hashes
 
@@ -390,7 +388,7 @@ class _FacetStructureError(Exception):
 
 
 def _epa_depth(w: np.ndarray, simplex: np.ndarray, q: str, scale: float) -> float:
-    """The Q-depth of the origin in conv(w), grown from a full ``simplex`` of wrenches containing it.
+    """The Q-depth of the origin in conv(w), grown from a full ``simplex`` of wrenches holding it.
 
     Facets are simplices stored as rows: six wrench indices, the six facets across the ridges
     opposite them, and the hyperplane ``[a, b]``; a retired facet gets ``b = -inf`` (never visible)
@@ -466,7 +464,8 @@ def _epa_depth(w: np.ndarray, simplex: np.ndarray, q: str, scale: float) -> floa
         g_old = gaps.take(old)[:, None]
         g_kept = gaps.take(kept)[:, None]
         new_planes = planes[count:end]
-        np.subtract(g_old * planes.take(kept, axis=0), g_kept * planes.take(old, axis=0), out=new_planes)
+        np.subtract(g_old * planes.take(kept, axis=0), g_kept * planes.take(old, axis=0),
+                    out=new_planes)
         lengths = np.sqrt(np.einsum("ij,ij->i", new_planes[:, :6], new_planes[:, :6]))
         conditioning = lengths / (g_old - g_kept)[:, 0]
         # New facets: the ridge's five vertices and the new point last (in the slot it replaced).
@@ -491,7 +490,8 @@ def _epa_depth(w: np.ndarray, simplex: np.ndarray, q: str, scale: float) -> floa
         ordered = keys.take(order)
         steps = ordered[1:] != ordered[:-1]
         if len(order) % 2 or steps[0::2].any() or not steps[1::2].all():
-            raise _FacetStructureError("a ridge through the new point is not shared by exactly two facets")
+            raise _FacetStructureError("a ridge through the new point is not shared by exactly "
+                                       "two facets")
         partner = np.empty(5 * new, dtype=np.int64)
         partner[order[0::2]] = order[1::2]
         partner[order[1::2]] = order[0::2]
@@ -503,7 +503,7 @@ def _epa_depth(w: np.ndarray, simplex: np.ndarray, q: str, scale: float) -> floa
         if len(back) != new:
             raise _FacetStructureError("a horizon ridge is not shared by exactly two facets")
         neighbours.reshape(-1)[kept * 6 + back % 6] = np.arange(count, end)
-        # Retire the facets that saw the point (offset -inf: never visible; depth inf: never chosen).
+        # Retire the seen facets (offset -inf: never visible; depth inf: never chosen).
         offsets[seen_ids] = -np.inf
         depth[seen_ids] = np.inf
         count = end
@@ -520,10 +520,10 @@ def wrench_q_distance(wrenches, q: str = "ball") -> float:
     """The signed Q-distance between the origin and the convex hull of ``wrenches`` (K x 6).
 
     Positive outside the hull (the gauge distance: Euclidean for ``q="ball"``, L∞ for ``"cube"``,
-    L1 for ``"cross"``), negative inside (minus the largest ``t`` with ``t Q`` inside the hull), 0 on
+    L1 for ``"cross"``), negative inside (minus the largest ``t`` with ``t Q`` in the hull), 0 on
     the boundary and whenever the hull's affine rank is below 6 and it holds the origin. Units of
-    the wrenches. :func:`q_distance` applies it to a grasp's primitive wrenches; the method is in the
-    module docstring. Raises ValueError for a wrong shape, non-finite values or an unknown ``q``.
+    the wrenches. :func:`q_distance` applies it to a grasp's primitive wrenches; the method is in
+    the module docstring. Raises ValueError for a wrong shape, non-finite values or unknown ``q``.
     """
     return _signed_distance(_validated_wrenches(wrenches), _as_q(q))
 
@@ -574,23 +574,24 @@ def q_distance(points, normals, mu, *, center, torque_scale, n_edges=8, q="ball"
     """The signed Q-distance of a grasp: negative is force closure, more negative is better.
 
     The wrench-space distance (units of the scaled wrenches: N per unit normal force) between the
-    origin and the convex hull of :func:`primitive_wrenches` (same arguments), measured with the unit
-    ``q`` (``"ball"``, ``"cube"`` or ``"cross"``), see :func:`wrench_q_distance`. For the ball,
+    origin and the convex hull of :func:`primitive_wrenches` (same arguments), measured with the
+    unit ``q`` (``"ball"``, ``"cube"`` or ``"cross"``), see :func:`wrench_q_distance`. For the ball,
     ``-q_distance`` inside is the Ferrari-Canny epsilon. Raises ValueError naming the field for bad
     input (as :func:`primitive_wrenches`, or an unknown ``q``).
     """
     q = _as_q(q)
-    return _signed_distance(
-        primitive_wrenches(points, normals, mu, center=center, torque_scale=torque_scale, n_edges=n_edges), q
-    )
+    w = primitive_wrenches(points, normals, mu, center=center, torque_scale=torque_scale,
+                           n_edges=n_edges)
+    return _signed_distance(w, q)
 
 
-def q_distance_reference(points, normals, mu, *, center, torque_scale, n_edges=8, q="ball") -> float:
-    """:func:`q_distance` by full Qhull facet enumeration (slow; the tests' reference). Same contract."""
+def q_distance_reference(points, normals, mu, *, center, torque_scale, n_edges=8,
+                         q="ball") -> float:
+    """As :func:`q_distance`, by full Qhull facet enumeration (slow; the tests' reference)."""
     q = _as_q(q)
-    return wrench_q_distance_reference(
-        primitive_wrenches(points, normals, mu, center=center, torque_scale=torque_scale, n_edges=n_edges), q
-    )
+    w = primitive_wrenches(points, normals, mu, center=center, torque_scale=torque_scale,
+                           n_edges=n_edges)
+    return wrench_q_distance_reference(w, q)
 
 
 def is_force_closure(points, normals, mu, *, center, torque_scale, n_edges=8, q="ball") -> bool:

@@ -5,15 +5,15 @@ grasp not by its quality at the nominal pose but by the probability that it is s
 when the object is off by an error drawn from a known distribution. Here that score is computed
 without dynamics: :func:`robust_quality` draws pose errors from an :class:`ErrorDistribution`
 (a uniform box or a Gaussian in ``Δx``, ``Δy``, ``Δθ``) and runs the kinematic grasp simulation
-behind the grasp-quality maps (:mod:`adagrasp_drake.grasp.kinematic_grasp`, :mod:`adagrasp_drake.grasp.maps`)
-on every sample, vectorised through :meth:`GraspSimulator.simulate_many`. Two grasps are rated on
-the same samples, as in the maps: *direct* (the fingers follow their planned lines, no
-compensation) and *compensated* (finger targets replanned with the estimate equal to the true
-error: finger compensation with a perfect estimate). Each yields the probability of force closure
-(the fraction of samples in region "fc") with its 95 % Wilson interval, the mean dQ and the
-fraction of samples whose hand interferes with the object ("out"). A sample costs 1-3 ms of wall
-time per mode (``wall_time_s`` records it), where a dynamic grasp trial (:mod:`adagrasp_drake.
-trial`) takes tens of seconds.
+behind the grasp-quality maps (:mod:`adagrasp_drake.grasp.kinematic_grasp`,
+:mod:`adagrasp_drake.grasp.maps`) on every sample, vectorised through
+:meth:`GraspSimulator.simulate_many`. Two grasps are rated on the same samples, as in the maps:
+*direct* (the fingers follow their planned lines, no compensation) and *compensated* (finger targets
+replanned with the estimate equal to the true error: finger compensation with a perfect estimate).
+Each yields the probability of force closure (the fraction of samples in region "fc") with its 95 %
+Wilson interval, the mean dQ and the fraction of samples whose hand interferes with the object
+("out"). A sample costs 1-3 ms of wall time per mode (``wall_time_s`` records it), where a dynamic
+grasp trial (:mod:`adagrasp_drake.sim.trial`) takes tens of seconds.
 
 dQ is the signed Q-distance of the contacts the fingers make (:mod:`adagrasp_drake.grasp.quality`,
 ``< 0`` is force closure, more negative is better), ``inf`` when fewer than two fingers touch. It is

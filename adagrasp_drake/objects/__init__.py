@@ -1,8 +1,8 @@
 """The objects: exact geometry of the five shapes, the catalog, their model files, the pose error
 and the contact materials. Imports only numpy, scipy, pydrake's math and ``adagrasp_drake.paths``.
 
-``objects.get(name)`` and ``objects.catalog()`` are the usual way in; the shape classes are here too.
-The modules, lowest first: ``materials`` (friction rule), ``geometry`` (the analytic math),
+``objects.get(name)`` and ``objects.catalog()`` are the usual way in; the shape classes are here
+too. The modules, lowest first: ``materials`` (friction rule), ``geometry`` (the analytic math),
 ``shapes`` (the shape classes), ``catalog`` (the named objects), ``model_files`` (SDF and OBJ text);
 ``pose`` (the pose error) stands apart.
 """

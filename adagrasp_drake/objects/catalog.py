@@ -55,7 +55,7 @@ _BLOCK_NAME = "block_31x62x100"
 
 
 def _parse_name(name: str) -> ObjectModel | None:
-    """The object a pattern name describes (sizes in mm, shape defaults), or None if none matches."""
+    """The object a pattern name describes (sizes in mm, shape defaults), or None if none does."""
     for _, pattern, build in _NAME_PATTERNS:
         match = pattern.fullmatch(name)
         if match:
@@ -64,7 +64,7 @@ def _parse_name(name: str) -> ObjectModel | None:
 
 
 def _build_catalog() -> tuple[ObjectModel, ...]:
-    """The 30 catalog objects: six per shape, the paper's among them (see models/objects/README.md)."""
+    """The 30 catalog objects: six per shape, the paper's among them (models/objects/README.md)."""
     names = (
         "sphere_d40", "sphere_d50", "sphere_d60", "sphere_d72", "sphere_d80", "sphere_d90",
         "cylinder_d30_h100", "cylinder_d35_h150", "cylinder_d40_h200",
@@ -103,14 +103,14 @@ def get(name: str) -> ObjectModel:
     if parsed is None:
         patterns = ", ".join(p for p, _, _ in _NAME_PATTERNS)
         raise ValueError(
-            f"object must be a catalog name or match one of {patterns} (sizes in mm), got {name!r}; "
-            f"catalog: {', '.join(_BY_NAME)}"
+            f"object must be a catalog name or match one of {patterns} (sizes in mm), "
+            f"got {name!r}; catalog: {', '.join(_BY_NAME)}"
         )
     return parsed
 
 
 def make(shape: str, name: str | None = None, **dims_m: float) -> ObjectModel:
-    """A new object of ``shape`` ("sphere", "cylinder", "frustum", "cuboid", "prism") from sizes in m.
+    """A new object of ``shape`` ("sphere", "cylinder", "frustum", "cuboid", "prism"), sizes in m.
 
     ``dims_m`` are exactly the shape's size fields (e.g. ``make("cylinder", radius=0.02,
     height=0.2)``; a cone is a frustum with ``top_radius=0``); material is the shape's default (use

@@ -54,7 +54,11 @@ class Polygon:
             array.setflags(write=False)
             object.__setattr__(self, name, array)
         k = self.vertices.shape[0]
-        if self.vertices.shape != (k, 2) or self.normals.shape != (k, 2) or self.offsets.shape != (k,):
+        if (
+            self.vertices.shape != (k, 2)
+            or self.normals.shape != (k, 2)
+            or self.offsets.shape != (k,)
+        ):
             raise ValueError(
                 "Polygon needs vertices (K, 2), normals (K, 2) and offsets (K,), got "
                 f"{self.vertices.shape}, {self.normals.shape}, {self.offsets.shape}"
@@ -143,7 +147,7 @@ def _convex_query(
 def sphere_query(
     points: np.ndarray, centre: np.ndarray, radius: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact distance query of a solid sphere of ``radius`` (m) about ``centre``; +z at the centre."""
+    """Exact distance query of a solid sphere of ``radius`` (m) about ``centre``; +z at centre."""
     gap = points - centre
     dist = np.linalg.norm(gap, axis=1)
     away = (dist > 0.0)[:, np.newaxis]

@@ -12,7 +12,7 @@ import math
 from typing import Protocol
 
 FINGERTIP_MU = 1.0
-"""Coulomb coefficient given to every fingertip collision geometry (rubber skin); the hand uses it."""
+"""Coulomb coefficient of every fingertip collision geometry (rubber skin); the hand uses it."""
 
 OBJECT_MESH_RESOLUTION_HINT = 0.005
 """``drake:mesh_resolution_hint`` (m) of rigid hydroelastic object spheres and cylinders.
@@ -47,10 +47,10 @@ def _check_coefficient(field: str, value: float) -> float:
 
 
 def combined_friction(mu1: float, mu2: float) -> float:
-    """The Coulomb coefficient Drake uses for a pair of geometries with coefficients ``mu1``, ``mu2``.
+    """The Coulomb coefficient Drake uses for a pair of geometries with coefficients ``mu1, mu2``.
 
-    Drake's rule ``2 mu1 mu2 / (mu1 + mu2)`` (0 when both are 0); dimensionless. Raises ValueError if
-    either coefficient is negative or not finite.
+    Drake's rule ``2 mu1 mu2 / (mu1 + mu2)`` (0 when both are 0); dimensionless. Raises ValueError
+    if either coefficient is negative or not finite.
     """
     mu1 = _check_coefficient("mu1", mu1)
     mu2 = _check_coefficient("mu2", mu2)
@@ -59,7 +59,7 @@ def combined_friction(mu1: float, mu2: float) -> float:
 
 
 def partner_friction(target: float, mu_known: float) -> float:
-    """The coefficient a geometry needs so that its pair with a ``mu_known`` geometry has ``target``.
+    """The coefficient a geometry needs so its pair with a ``mu_known`` geometry has ``target``.
 
     Inverts :func:`combined_friction`: ``mu = target mu_known / (2 mu_known - target)``;
     dimensionless. The combination never reaches ``2 mu_known``, so raises ValueError when
@@ -69,14 +69,14 @@ def partner_friction(target: float, mu_known: float) -> float:
     mu_known = _check_coefficient("mu_known", mu_known)
     if target >= 2.0 * mu_known:
         raise ValueError(
-            f"target friction {target!r} cannot be reached with a partner of mu_known {mu_known!r}: "
-            f"target must be < 2 * mu_known = {2.0 * mu_known!r}"
+            f"target friction {target!r} cannot be reached with a partner of mu_known "
+            f"{mu_known!r}: target must be < 2 * mu_known = {2.0 * mu_known!r}"
         )
     return target * mu_known / (2.0 * mu_known - target)
 
 
 def object_geometry_friction(obj: PairFrictions) -> float:
-    """The coefficient of ``obj``'s collision geometry that gives fingertip pairs ``friction_fingertip``.
+    """The coefficient of ``obj``'s geometry that gives fingertip pairs ``friction_fingertip``.
 
     Dimensionless; assumes fingertips carry :data:`FINGERTIP_MU`. Raises ValueError if the object's
     fingertip friction is not reachable (it is for every valid object: they are below 2).
@@ -85,7 +85,7 @@ def object_geometry_friction(obj: PairFrictions) -> float:
 
 
 def table_geometry_friction(obj: PairFrictions) -> float:
-    """The coefficient the table geometry needs so the object-table pair gets ``obj.friction_table``.
+    """The coefficient the table geometry needs for the object-table pair's ``friction_table``.
 
     Dimensionless; the plant builder gives the table this value for the object in the scene. Raises
     ValueError if the table friction is not reachable with the object's geometry coefficient (valid

@@ -1,9 +1,9 @@
 """The object pose error: one definition for the whole project.
 
-The object's true pose on the table is ``X_WO = X_WT · X_TO_nominal · [Rz(Δθ) | (Δx, Δy, 0)]``: a shift
-in the table plane and a turn about the object's own vertical axis, both expressed in the nominal
-object frame. Valid ranges: ``|Δx|, |Δy| <= MAX_SHIFT``; ``Δθ`` within the shape's half symmetry
-period; rotating bodies take no ``Δθ``.
+The object's true pose on the table is ``X_WO = X_WT · X_TO_nominal · [Rz(Δθ) | (Δx, Δy, 0)]``: a
+shift in the table plane and a turn about the object's own vertical axis, both expressed in the
+nominal object frame. Valid ranges: ``|Δx|, |Δy| <= MAX_SHIFT``; ``Δθ`` within the shape's half
+symmetry period; rotating bodies take no ``Δθ``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,9 @@ class PoseError:
     dtheta: float = 0.0
 
     @classmethod
-    def from_user(cls, dx_mm: float = 0.0, dy_mm: float = 0.0, dtheta_deg: float = 0.0) -> PoseError:
+    def from_user(
+        cls, dx_mm: float = 0.0, dy_mm: float = 0.0, dtheta_deg: float = 0.0
+    ) -> PoseError:
         """The error from millimetres and degrees, as a person types them."""
         for field, value in (("dx_mm", dx_mm), ("dy_mm", dy_mm), ("dtheta_deg", dtheta_deg)):
             if not isinstance(value, (int, float)) or not math.isfinite(value):

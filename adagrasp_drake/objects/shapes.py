@@ -65,7 +65,7 @@ class ObjectModel(abc.ABC):
     shape: ClassVar[str]
     """Shape word: "sphere", "cylinder", "frustum", "cuboid" or "prism"."""
     rotating: ClassVar[bool]
-    """True for bodies symmetric about z (sphere, cylinder, frustum): their pose error has no angle."""
+    """True for bodies symmetric about z (sphere, cylinder, frustum): pose errors have no angle."""
     _MAY_BE_ZERO: ClassVar[frozenset[str]] = frozenset()
 
     name: str = field(default="", kw_only=True)
@@ -141,21 +141,21 @@ class ObjectModel(abc.ABC):
     @property
     @abc.abstractmethod
     def I_Cm(self) -> np.ndarray:
-        """Rotational inertia about Cm in O's axes (kg m^2), 3x3, from the analytic solid formula."""
+        """Rotational inertia about Cm in O's axes (kg m^2), 3x3, from the analytic formula."""
 
     @property
     @abc.abstractmethod
     def max_distance_from_com(self) -> float:
-        """ρ (m): the largest distance from Cm to any point of the body (attained at a vertex or rim)."""
+        """ρ (m): the largest distance from Cm to any point of the body (at a vertex or rim)."""
 
     @property
     @abc.abstractmethod
     def symmetry_period(self) -> float | None:
-        """Smallest rotation about z (rad) mapping the body onto itself; None for rotating bodies."""
+        """Smallest turn about z (rad) mapping the body onto itself; None for rotating bodies."""
 
     @property
     def max_dtheta(self) -> float:
-        """Largest distinguishable yaw error (rad): half the symmetry period, 0 for rotating bodies."""
+        """Largest distinguishable yaw error (rad): half the symmetry period, 0 if rotating."""
         period = self.symmetry_period
         return 0.0 if period is None else 0.5 * period
 
@@ -164,20 +164,20 @@ class ObjectModel(abc.ABC):
         """Signed distance (N,), closest surface points (N, 3) and outward normals (N, 3) in O."""
 
     def signed_distance(self, p_O: ArrayLike) -> np.ndarray | float:
-        """Exact signed distance (m) from points in O to the solid: negative inside, 0 on the surface.
+        """Exact signed distance (m) from points in O to the solid: < 0 inside, 0 on the surface.
 
-        ``p_O`` is one point (3,) (returns a float) or (N, 3) (returns (N,)), in m. Raises ValueError
-        for any other shape of input.
+        ``p_O`` is one point (3,) (returns a float) or (N, 3) (returns (N,)), in m. Raises
+        ValueError for any other shape of input.
         """
         points, single = as_points(p_O)
         sd = self._query(points)[0]
         return float(sd[0]) if single else sd
 
     def closest_surface_point(self, p_O: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """The closest surface point (m, in O) to each point of ``p_O`` and the outward unit normal there.
+        """The closest surface point (m, in O) to each point of ``p_O`` and its outward unit normal.
 
-        ``p_O`` is (3,) or (N, 3); returns arrays of the same shape. Outside the body the normal is the
-        direction from the surface point to the query point (which is what decides at edges and
+        ``p_O`` is (3,) or (N, 3); returns arrays of the same shape. Outside the body the normal is
+        the direction from the surface point to the query point (which is what decides at edges and
         vertices); on or inside it is the normal of the nearest face (the first in a tie). Raises
         ValueError for any other shape of input.
         """
@@ -214,14 +214,16 @@ class ObjectModel(abc.ABC):
         """The cross-section at a height already checked to lie in [0, height]."""
 
     def cross_section(self, z: float) -> Circle | Polygon:
-        """The horizontal section of the solid at height ``z`` (m) in O, the model used by estimation.
+        """The horizontal section of the solid at height ``z`` (m) in O (the estimation's model).
 
         Rotating bodies give a :class:`Circle` of the radius at that height, cuboids and prisms a
         :class:`Polygon` of their side faces. Raises ValueError if ``z`` is outside [0, height].
         """
         z = float(z)
         if not 0.0 <= z <= self.height:
-            raise ValueError(f"z must be in [0, {self.height!r}] m (the object's height), got {z!r}")
+            raise ValueError(
+                f"z must be in [0, {self.height!r}] m (the object's height), got {z!r}"
+            )
         return self._section(z)
 
     def describe(self) -> dict:
@@ -378,7 +380,7 @@ class Frustum(ObjectModel):
 
     @property
     def I_Cm(self) -> np.ndarray:
-        # Stacked discs: dI_zz = r^2/2 dm, dI_xx about O's x axis = (r^2/4 + z^2) dm; then shift to Cm.
+        # Stacked discs: dI_zz = r^2/2 dm, dI_xx about O's x = (r^2/4 + z^2) dm; then shift to Cm.
         _, _, t2r2, r4 = self._moments()
         h, rho = self.height, self.density
         izz = 0.5 * rho * math.pi * h * r4
@@ -389,7 +391,9 @@ class Frustum(ObjectModel):
     @property
     def max_distance_from_com(self) -> float:
         zc = self.p_OCm[2]
-        return max(math.hypot(self.bottom_radius, zc), math.hypot(self.top_radius, self.height - zc))
+        return max(
+            math.hypot(self.bottom_radius, zc), math.hypot(self.top_radius, self.height - zc)
+        )
 
     @property
     def symmetry_period(self) -> float | None:
@@ -459,7 +463,7 @@ class Cuboid(ObjectModel):
 
 @dataclass(frozen=True)
 class Prism(ObjectModel):
-    """A solid equilateral triangular prism (m): triangle of ``side``, extruded along z to ``height``.
+    """A solid equilateral triangular prism (m): a ``side`` triangle extruded along z to ``height``.
 
     The triangle's centroid is on the z axis and its vertices are at 0, 120 and 240 degrees about
     it, so one vertex points along +x.
@@ -518,7 +522,7 @@ class Prism(ObjectModel):
 def ray_intersection_world(
     obj: ObjectModel, X_WO: RigidTransform, origin_W: ArrayLike, direction_W: ArrayLike
 ) -> RayHit | None:
-    """The first hit of a World-frame ray on ``obj`` posed at ``X_WO``, a pydrake ``RigidTransform``.
+    """The first hit of a World-frame ray on ``obj`` posed at ``X_WO`` (a pydrake RigidTransform).
 
     ``origin_W`` (m) and ``direction_W`` (normalised) are 3-vectors in World; the ray is taken into
     O, hit with :meth:`ObjectModel.ray_intersection`, and the hit's point and normal are taken back

@@ -1,8 +1,8 @@
 """Arm joint trajectories for the approach, compensation and lift motions.
 
 Smooth joint-space trajectories (cubic Hermite segments with zero velocity at the ends) between
-configurations from :func:`adagrasp_drake.robot.arm_ik.solve_palm_pose`, and palm paths that stay on a
-straight line (a lift, a shift by the estimated error) through inverse kinematics at waypoints.
+configurations from :func:`adagrasp_drake.robot.arm_ik.solve_palm_pose`, and palm paths that stay on
+a straight line (a lift, a shift by the estimated error) through inverse kinematics at waypoints.
 The arm's implicit PD is stiff: commanding steps would saturate its motors, so every motion here
 starts and ends at rest and keeps below a joint speed.
 """

@@ -2,8 +2,9 @@
 
 A finger has three degrees of freedom ``q = (abduction, proximal, middle)``; the distal joint angle
 equals the middle one. The point we track is the fingertip centre (frame ``{finger}_tip``): the
-centre of the rounded tip, ``hand.DISTAL_LENGTH`` past the distal axis. The frames and signs are those
-of :mod:`adagrasp_drake.robot.hand`: abduction about +x_B, flexion about the link +y, stretched along +z_B.
+centre of the rounded tip, ``hand.DISTAL_LENGTH`` past the distal axis. The frames and signs are
+those of :mod:`adagrasp_drake.robot.hand`: abduction about +x_B, flexion about the link +y,
+stretched along +z_B.
 
 In the finger's flexion plane (abduction 0) with ``φ1 = q1``, ``φ2 = q1 + q2``, ``φ3 = q1 + 2 q2``:
 ``u = Σ L_k sin φ_k`` (towards +x) and ``w = Σ L_k cos φ_k`` (along +z); abduction then turns the
@@ -122,8 +123,8 @@ class FingerKinematics:
         for value, (lo, hi), name in zip((a, q1, q2), limits, names):
             if not lo - 1e-9 <= value <= hi + 1e-9:
                 raise UnreachableError(
-                    f"fingertip target {np.round([x, y, z], 5).tolist()} m needs the {name} joint at "
-                    f"{math.degrees(value):.2f} deg, outside [{math.degrees(lo):.1f}, "
+                    f"fingertip target {np.round([x, y, z], 5).tolist()} m needs the {name} "
+                    f"joint at {math.degrees(value):.2f} deg, outside [{math.degrees(lo):.1f}, "
                     f"{math.degrees(hi):.1f}] deg"
                 )
         return np.clip(q, *_limit_arrays(self))  # only removes the 1e-9 rounding margin
@@ -220,12 +221,14 @@ class WorkspaceScreen:
         r = np.hypot(x, w)
         q1 = np.arctan2(x, w) - np.interp(r, self._reach, self._phase)
         q1 -= 2.0 * np.pi * np.round(q1 / (2.0 * np.pi))
-        (a_lo, a_hi), (p_lo, p_hi) = self._kinematics.abduction_limits, self._kinematics.proximal_limits
+        (a_lo, a_hi), (p_lo, p_hi) = (
+            self._kinematics.abduction_limits, self._kinematics.proximal_limits
+        )
         angle = np.minimum(np.minimum(a - a_lo, a_hi - a), np.minimum(q1 - p_lo, p_hi - q1))
         return angle, np.minimum(r - self._reach[0], self._reach[-1] - r)
 
     def reachable(self, p_B: np.ndarray) -> np.ndarray:
-        """(N,) ``self._kinematics.is_reachable`` of each row of ``p_B`` (N, 3), m, in the base frame B."""
+        """(N,) ``self._kinematics.is_reachable`` of each row of ``p_B`` (N, 3; m, base frame B)."""
         p_B = np.asarray(p_B, dtype=float).reshape(-1, 3)
         angle, reach = self._clearance(p_B)
         inside = (angle > SCREEN_ANGLE_MARGIN) & (reach > SCREEN_REACH_MARGIN)

@@ -171,7 +171,8 @@ def _rod_inertia(mass: float, radius: float, length: float) -> tuple[float, floa
 def _inertial(mass: float, com, inertia) -> str:
     ixx, iyy, izz = inertia
     return (
-        f"      <inertial>\n        <pose>{_vec(com)} 0 0 0</pose>\n        <mass>{_fmt(mass)}</mass>\n"
+        f"      <inertial>\n        <pose>{_vec(com)} 0 0 0</pose>\n"
+        f"        <mass>{_fmt(mass)}</mass>\n"
         f"        <inertia><ixx>{_fmt(ixx)}</ixx><iyy>{_fmt(iyy)}</iyy><izz>{_fmt(izz)}</izz>"
         "<ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>\n      </inertial>\n"
     )
@@ -240,7 +241,8 @@ def _joint(name: str, parent: str, child: str, axis: str, limits, effort: float,
 
 def _link(name: str, pose_relative_to: str, z: float, body: str) -> str:
     return (
-        f'    <link name="{name}">\n      <pose relative_to="{pose_relative_to}">0 0 {_fmt(z)} 0 0 0</pose>\n'
+        f'    <link name="{name}">\n'
+        f'      <pose relative_to="{pose_relative_to}">0 0 {_fmt(z)} 0 0 0</pose>\n'
         + body + "    </link>\n"
     )
 
@@ -268,7 +270,8 @@ def _finger_sdf(finger: str) -> str:
                   _inertial(m_knuckle, (0, 0, 0), _rod_inertia(m_knuckle, 0.012, 0.024))
                   + '      <visual name="visual">\n'
                   f"        <geometry><sphere><radius>0.012</radius></sphere></geometry>\n"
-                  f"        <material><diffuse>{_PALM_COLOR}</diffuse></material>\n      </visual>\n")
+                  f"        <material><diffuse>{_PALM_COLOR}</diffuse></material>\n"
+                  "      </visual>\n")
     text += segment(proximal, knuckle, 0.0, m_proximal, PROXIMAL_LENGTH, r, _FINGER_COLOR,
                     "collision", LINK_MODULUS, LINK_RESOLUTION)
     text += segment(middle, proximal, PROXIMAL_LENGTH, m_middle, MIDDLE_LENGTH, r, _FINGER_COLOR,

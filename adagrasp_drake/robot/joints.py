@@ -11,7 +11,9 @@ ARM_JOINTS = tuple(f"arm_joint_{i}" for i in range(1, 8))
 
 def actuated_joint_names(plant: MultibodyPlant, model: ModelInstanceIndex) -> list[str]:
     """Joint names in the order of ``plant.get_desired_state_input_port(model)``."""
-    return [plant.get_joint_actuator(i).joint().name() for i in plant.GetJointActuatorIndices(model)]
+    return [
+        plant.get_joint_actuator(i).joint().name() for i in plant.GetJointActuatorIndices(model)
+    ]
 
 
 def finger_joint_names() -> list[str]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
-from pydrake.systems.framework import Context
 
 from adagrasp_drake.robot import hand
 from adagrasp_drake.sensing.estimation import Contact
@@ -20,8 +19,8 @@ from adagrasp_drake.sensing.estimation import Contact
 class RobotKinematics:
     """Fingertip frames in the world from measured arm and hand joint angles (rad)."""
 
-    def __init__(self, plant: MultibodyPlant, arm: ModelInstanceIndex, hand_model: ModelInstanceIndex,
-                 fingers=hand.FINGERS):
+    def __init__(self, plant: MultibodyPlant, arm: ModelInstanceIndex,
+                 hand_model: ModelInstanceIndex, fingers=hand.FINGERS):
         self._plant = plant
         self._arm = arm
         self._hand = hand_model

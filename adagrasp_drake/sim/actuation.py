@@ -1,9 +1,9 @@
 """The robot's inner loops: gravity feed-forward and commanded joint positions.
 
 The arm's and the hand's actuators carry Drake's implicit PD gains (the position loop); their
-desired state comes through ``plant.get_desired_state_input_port(model)``. On top of PD, each actuator
-receives the torque that balances gravity at the measured configuration, so the robot holds a
-commanded pose from the first instant instead of sagging until the PD error builds up. A stuck
+desired state comes through ``plant.get_desired_state_input_port(model)``. On top of PD, each
+actuator receives the torque that balances gravity at the measured configuration, so the robot holds
+a commanded pose from the first instant instead of sagging until the PD error builds up. A stuck
 actuator (an injected fault) sits in the same path: its position loop keeps its joint where it
 started, whatever the controller asks.
 """

@@ -47,7 +47,8 @@ def _check_log(log: TrialLog) -> np.ndarray:
     last = len(Phase) - 1
     if not (np.all(np.isfinite(phase)) and phase.min() > -0.5 and phase.max() < last + 0.5):
         raise ValueError(f"trial log signal 'phase' must hold indices in [0, {last}] "
-                         f"of the supervisor's phases, got values in [{phase.min()}, {phase.max()}]")
+                         f"of the supervisor's phases, got values in "
+                         f"[{phase.min()}, {phase.max()}]")
     return t
 
 

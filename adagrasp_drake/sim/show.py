@@ -17,7 +17,11 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import palm_over_object, solve_palm_pose
-from adagrasp_drake.sim.actuation import add_gravity_feedforward, add_position_hold, set_default_joint_positions
+from adagrasp_drake.sim.actuation import (
+    add_gravity_feedforward,
+    add_position_hold,
+    set_default_joint_positions,
+)
 from adagrasp_drake.sim.scene import Scene, SceneConfig, add_scene
 from adagrasp_drake.sim.visualization import Visualization, add_visualization
 

@@ -1,9 +1,10 @@
 """HybridFingerController: impedance/force control of all five fingers in one LeafSystem.
 
-One system for the whole hand (a Python system costs about 60-130 µs an update, five would cost
-five times that). The control laws and the state function are in :mod:`adagrasp_drake.control.finger_control`;
-this system only packs one :class:`~adagrasp_drake.control.finger_control.FingerState` per finger into its
-discrete state, updates it by a periodic event at the controller rate and reads it out.
+One system for the whole hand (a Python system costs about 60-130 µs an update, five would cost five
+times that). The control laws and the state function are in
+:mod:`adagrasp_drake.control.finger_control`; this system only packs one
+:class:`~adagrasp_drake.control.finger_control.FingerState` per finger into its discrete state,
+updates it by a periodic event at the controller rate and reads it out.
 
 Cost (measured on the 2-core test machine): about 0.1 ms an update per reaching or pressing
 finger (forward and inverse kinematics and the Jacobian in Python) and 25 µs per idle one, so

@@ -50,8 +50,9 @@ class FingertipColors(LeafSystem):
     did. It remembers what it sent in the system, not in the context: that is the state of the
     viewer outside the simulation, as in Drake's own MeshcatVisualizer; an initialization event
     forgets it, since MeshcatVisualizer draws the scene anew then. ``paths`` name the geometries as
-    MeshcatVisualizer does (:func:`adagrasp_drake.sim.visualization.illustration_path`); their objects
-    sit at ``path + "/<object>"``. Raises ValueError for no paths or a period outside (0, 1] s.
+    MeshcatVisualizer does (:func:`adagrasp_drake.sim.visualization.illustration_path`); their
+    objects sit at ``path + "/<object>"``. Raises ValueError for no paths or a period outside (0, 1]
+    s.
     """
 
     def __init__(self, meshcat: Meshcat, paths: Sequence[str], *, period: float = 0.04):

@@ -5,11 +5,11 @@ systems is the costly part). Like the paper's fingertip sensor it measures in ea
 frame F (``{finger}_tip``): whether the fingertip touches the object, where (the centroid of the
 contact patch, on the pressed skin), the contact normal (the skin's own normal there, from the
 fingertip capsule's axis towards the contact point, as a tactile fingertip of known shape reports
-it; not the force direction, which friction tilts), the normal force and the total force. Forces from anything but
-the object (table, another object) are reported apart, as is the force the object receives from
-hand bodies other than the fingertips (palm, finger links). Measurements are discrete state,
-refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give. A dead
-fingertip sensor (an injected fault) reads zero in every field, whatever its fingertip touches.
+it; not the force direction, which friction tilts), the normal force and the total force. Forces
+from anything but the object (table, another object) are reported apart, as is the force the object
+receives from hand bodies other than the fingertips (palm, finger links). Measurements are discrete
+state, refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give. A
+dead fingertip sensor (an injected fault) reads zero in every field, whatever its fingertip touches.
 """
 
 from __future__ import annotations
@@ -48,7 +48,9 @@ class TactileNoise:
         for field in ("location_sigma", "force_sigma"):
             value = getattr(self, field)
             if not np.isfinite(value) or value < 0:
-                raise ValueError(f"tactile noise {field} must be a finite number >= 0, got {value!r}")
+                raise ValueError(
+                    f"tactile noise {field} must be a finite number >= 0, got {value!r}"
+                )
 
 
 @dataclass
