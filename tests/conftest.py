@@ -11,7 +11,9 @@ from adagrasp_drake.paths import make_parser
 def hand_plant():
     """The hand alone, its palm welded to the world: (plant, plant context)."""
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(discrete_contact_approximation="lagged"), builder)
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(discrete_contact_approximation="lagged"), builder
+    )
     parser = make_parser(plant)
     parser.AddModels(url="package://adagrasp_models/hand/hand.sdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("palm_flange"))

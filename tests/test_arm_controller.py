@@ -9,8 +9,16 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import ConstantVectorSource
 
 from adagrasp_drake.robot.arm_ik import palm_over_object, solve_palm_pose
-from adagrasp_drake.robot.arm_motion import MAX_JOINT_SPEED, joint_trajectory, straight_palm_waypoints
-from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
+from adagrasp_drake.robot.arm_motion import (
+    MAX_JOINT_SPEED,
+    joint_trajectory,
+    straight_palm_waypoints,
+)
+from adagrasp_drake.sim.actuation import (
+    add_gravity_feedforward,
+    desired_state,
+    set_default_joint_positions,
+)
 from adagrasp_drake.sim.scene import SceneConfig, add_scene
 from adagrasp_drake.robot.joints import ARM_JOINTS
 from adagrasp_drake.sim.show import open_hand_positions

@@ -182,7 +182,8 @@ def test_a_store_refuses_another_campaign_and_files_that_are_no_store(tmp_path):
 
 @pytest.mark.slow
 def test_a_raising_trial_is_stored_as_error_and_the_others_still_run(tmp_path, monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH",
+                       os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     config = load_campaign(_write(tmp_path))
     config = replace(config, strategies=["force_coordination"])
     store = tmp_path / "s.sqlite"
@@ -200,7 +201,8 @@ def test_a_raising_trial_is_stored_as_error_and_the_others_still_run(tmp_path, m
 
 def test_a_trial_past_its_time_limit_or_whose_process_dies_is_stored_as_such(tmp_path,
                                                                             monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH",
+                       os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     spec = plan_trials(load_campaign(_write(tmp_path)))[0]
     slow = execute(spec, "hash", time_limit_s=1.0)
     assert (slow.status, slow.failure_reason, slow.success) == ("timeout", "timeout", False)
@@ -380,7 +382,8 @@ def test_the_report_of_unfinished_trials_counts_them_as_failures(uninterrupted, 
     cell = summary.total(object=spec.object, error_range="small", strategy=spec.strategy)
     assert (cell.trials, cell.successes, cell.unfinished) == (1, 0, 1)
     assert "timeout 1" in markdown(summary)
-    assert f"{spec.object},{type(__import__('adagrasp_drake.objects').objects.get(spec.object)).__name__.lower()},small,{spec.strategy},1,0,0.0000,1" in csv_text(summary)
+    shape = type(__import__("adagrasp_drake.objects").objects.get(spec.object)).__name__.lower()
+    assert f"{spec.object},{shape},small,{spec.strategy},1,0,0.0000,1" in csv_text(summary)
     write_report(summary, tmp_path, "partial")
     assert (tmp_path / "partial.png").stat().st_size > 1000
 

@@ -46,7 +46,9 @@ def test_catalog_holds_the_papers_objects_with_their_sizes():
     frustum = objects.get("frustum_d60_d30_h100")
     assert (frustum.bottom_radius, frustum.top_radius, frustum.height) == (0.03, 0.015, 0.1)
     cone = objects.get("cone_d60_h100")
-    assert (cone.shape, cone.bottom_radius, cone.top_radius, cone.height) == ("frustum", 0.03, 0.0, 0.1)
+    assert (cone.shape, cone.bottom_radius, cone.top_radius, cone.height) == (
+        "frustum", 0.03, 0.0, 0.1
+    )
     prism = objects.get("prism_s50_h120")
     assert (prism.side, prism.height) == (0.05, 0.12)
 
@@ -110,7 +112,10 @@ def test_get_parses_new_names_in_mm_with_shape_defaults():
 
 @pytest.mark.parametrize(
     "name",
-    ["torus_d50", "sphere_72", "sphere_d", "cuboid_30x45", "Sphere_d50", "sphere_d-5", "sphere_dnan", ""],
+    [
+        "torus_d50", "sphere_72", "sphere_d", "cuboid_30x45", "Sphere_d50", "sphere_d-5",
+        "sphere_dnan", "",
+    ],
 )
 def test_get_rejects_unknown_names_listing_the_patterns(name):
     pattern = r"object must be a catalog name or match one of sphere_d<D>, .*prism_s<S>_h<H>"
@@ -119,7 +124,8 @@ def test_get_rejects_unknown_names_listing_the_patterns(name):
 
 
 def test_get_rejects_non_positive_sizes_naming_the_field():
-    with pytest.raises(ValueError, match=r"^sphere\.radius must be a finite number > 0 m, got 0\.0$"):
+    pattern = r"^sphere\.radius must be a finite number > 0 m, got 0\.0$"
+    with pytest.raises(ValueError, match=pattern):
         objects.get("sphere_d0")
     with pytest.raises(ValueError, match=r"cuboid\.size_y must be a finite number > 0 m"):
         objects.get("cuboid_30x0x90")
@@ -137,7 +143,8 @@ def test_make_builds_objects_from_sizes_in_metres():
     shapes = "sphere, cylinder, frustum, cuboid, prism"
     with pytest.raises(ValueError, match=rf"shape must be one of {shapes}, got 'cone'"):
         objects.make("cone", bottom_radius=0.03, height=0.1)
-    with pytest.raises(ValueError, match=r"sphere has no dimension 'diameter'; its dimensions \(m\) are"):
+    pattern = r"sphere has no dimension 'diameter'; its dimensions \(m\) are"
+    with pytest.raises(ValueError, match=pattern):
         objects.make("sphere", diameter=0.05)
     with pytest.raises(ValueError, match=r"cylinder dimension 'height' is missing"):
         objects.make("cylinder", radius=0.02)

@@ -8,9 +8,10 @@ import pytest
 from adagrasp_drake import objects
 
 from adagrasp_drake.robot import hand
-from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MAX_FINGERTIP_FORCE, MISSED,
-                                           ControlGains, FingerCommand, FingerState,
-                                           default_contact_force, position_compliance, step)
+from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MAX_FINGERTIP_FORCE,
+                                                   MISSED, ControlGains, FingerCommand, FingerState,
+                                                   default_contact_force, position_compliance,
+                                                   step)
 from adagrasp_drake.robot.finger_kinematics import FINGER
 
 H = 0.002

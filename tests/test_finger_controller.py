@@ -31,7 +31,7 @@ from adagrasp_drake.systems.finger_controller import (HybridFingerController,
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 
 FINGER_NAME = "little"
-"""The pressing finger: on the side away from the thumb, so objects next to it touch nothing else."""
+"""The pressing finger: on the side away from the thumb, so objects beside it touch nothing else."""
 Q_START = np.array([0.0, 0.0, 1.0])
 """Its start angles (rad): the tip hooks forward and can move 40 mm along +x_B."""
 D_B = np.array([1.0, 0.0, 0.0])
@@ -81,8 +81,8 @@ def _simulate(*, contact_height: float, duration: float, wall: bool = False, obj
               impedance_only: bool = False, gap: float = GAP, grasp_force: float = 0.0,
               grasp_at: float | None = None) -> Run:
     """The hand welded fingers-down over a table; the little finger reaches along ``d_B`` from
-    ``Q_START`` towards E = start + ``gap`` (contact point line). ``wall``: a welded box whose face is
-    at E; ``obj``: that catalog object free on the table, its face ``shift`` before E. At
+    ``Q_START`` towards E = start + ``gap`` (contact point line). ``wall``: a welded box whose face
+    is at E; ``obj``: that catalog object free on the table, its face ``shift`` before E. At
     ``grasp_at`` (s) the command becomes a grasp with ``grasp_force``."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
@@ -360,8 +360,8 @@ def test_an_unreachable_line_gives_missed_within_the_overtravel_without_error():
     duration = (GAP + OVERTRAVEL) / SPEED
     r = _simulate(contact_height=0.1, duration=duration, d_B=d_B)
     k = _first(r.s == MISSED)
-    print(f"unreachable: missed after {r.t[k]:.3f} s, {(r.x_c[k] - r.cmd.tip_line[0]) @ d_B * 1e3:.2f}"
-          " mm along the line")
+    along_mm = (r.x_c[k] - r.cmd.tip_line[0]) @ d_B * 1e3
+    print(f"unreachable: missed after {r.t[k]:.3f} s, {along_mm:.2f} mm along the line")
     assert 0 <= k and r.t[k] < duration
     assert np.all(r.s[k:] == MISSED)
     assert all(FINGER.is_reachable(x) for x in r.x_c)

@@ -26,7 +26,9 @@ def pinch():
     return points, -points / RADIUS
 
 
-def assert_holds(result, points, normals, mu, mass, center, *, safety_factor=2.0, low=0.5, high=10.0):
+def assert_holds(
+    result, points, normals, mu, mass, center, *, safety_factor=2.0, low=0.5, high=10.0
+):
     forces = result.contact_forces
     # Balance: the fingers supply safety_factor x the weight, with no torque about the centre.
     np.testing.assert_allclose(forces.sum(axis=0), [0.0, 0.0, safety_factor * mass * G], atol=1e-7)
@@ -36,7 +38,8 @@ def assert_holds(result, points, normals, mu, mass, center, *, safety_factor=2.0
     np.testing.assert_allclose(along, result.normal_forces, atol=1e-9)
     tangential = np.linalg.norm(forces - along[:, None] * normals, axis=1)
     assert (tangential <= mu * along + 1e-9).all()
-    assert (result.normal_forces >= low - 1e-9).all() and (result.normal_forces <= high + 1e-9).all()
+    assert (result.normal_forces >= low - 1e-9).all()
+    assert (result.normal_forces <= high + 1e-9).all()
     assert result.max_normal_force == pytest.approx(result.normal_forces.max())
 
 
@@ -52,13 +55,16 @@ def test_thumb_opposing_four_fingers_holds_twice_the_weight_within_cones_and_lim
 def test_off_centre_mass_is_balanced_in_torque_too():
     points, normals = thumb_and_four_fingers()
     center = np.array([0.004, -0.003, 0.002])
-    result = grasp_forces(points, normals, 0.8, mass=0.15, center=center, safety_factor=1.5, min_force=0.2)
+    result = grasp_forces(
+        points, normals, 0.8, mass=0.15, center=center, safety_factor=1.5, min_force=0.2
+    )
     assert_holds(result, points, normals, 0.8, 0.15, center, safety_factor=1.5, low=0.2)
 
 
 def test_pinch_needs_the_derived_normal_force():
-    # x balance gives equal normal forces F, torque balance about y equal lifts, so each finger lifts
-    # half of 2 m g; the octagon has an edge straight up, so the lift reaches mu F: F = 2 m g / (2 mu).
+    # x balance gives equal normal forces F, torque balance about y equal lifts, so each finger
+    # lifts half of 2 m g; the octagon has an edge straight up, so the lift reaches mu F:
+    # F = 2 m g / (2 mu).
     points, normals = pinch()
     result = grasp_forces(points, normals, 0.5, mass=0.1, center=np.zeros(3))
     np.testing.assert_allclose(result.normal_forces, 2 * 0.1 * G / (2 * 0.5), rtol=1e-9)
@@ -129,7 +135,8 @@ def test_result_is_frozen_and_read_only():
 )
 def test_bad_input_is_rejected_naming_the_field(change, field):
     points, normals = pinch()
-    arguments = {**dict(points=points, normals=normals, mu=0.5, mass=0.1, center=np.zeros(3)), **change}
+    base = dict(points=points, normals=normals, mu=0.5, mass=0.1, center=np.zeros(3))
+    arguments = {**base, **change}
     with pytest.raises(ValueError, match=rf"^{field}\b"):
         grasp_forces(**arguments)
 

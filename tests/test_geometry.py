@@ -10,7 +10,7 @@ from adagrasp_drake import objects
 from adagrasp_drake.objects import Circle, Polygon
 
 
-# --- signed distance and closest points ------------------------------------------------------------
+# --- signed distance and closest points -----------------------------------------------------------
 
 
 def test_signed_distance_at_hand_computed_points():
@@ -25,14 +25,19 @@ def test_signed_distance_at_hand_computed_points():
     assert cylinder.signed_distance([0.03, 0.0, 0.1]) == pytest.approx(0.01, abs=ROUNDING_M)
     assert cylinder.signed_distance([0.0, 0.0, 0.1]) == pytest.approx(-0.02, abs=ROUNDING_M)
     assert cylinder.signed_distance([0.0, 0.0, 0.195]) == pytest.approx(-0.005, abs=ROUNDING_M)
-    assert cylinder.signed_distance([0.0, 0.03, 0.21]) == pytest.approx(math.sqrt(2e-4), abs=ROUNDING_M)
+    assert cylinder.signed_distance([0.0, 0.03, 0.21]) == pytest.approx(
+        math.sqrt(2e-4), abs=ROUNDING_M
+    )
     assert cylinder.signed_distance([0.01, 0.0, -0.004]) == pytest.approx(0.004, abs=ROUNDING_M)
 
     cone = objects.get("cone_d60_h100")
     slant = math.hypot(0.1, 0.03)
-    assert cone.signed_distance([0.0, 0.0, 0.11]) == pytest.approx(0.01, abs=ROUNDING_M)  # above the apex
+    # Above the apex.
+    assert cone.signed_distance([0.0, 0.0, 0.11]) == pytest.approx(0.01, abs=ROUNDING_M)
     # On the axis at z = 0.05 the side is nearer than the bottom: distance (0.1 - z) * 0.03 / slant.
-    assert cone.signed_distance([0.0, 0.0, 0.05]) == pytest.approx(-0.05 * 0.03 / slant, abs=ROUNDING_M)
+    assert cone.signed_distance([0.0, 0.0, 0.05]) == pytest.approx(
+        -0.05 * 0.03 / slant, abs=ROUNDING_M
+    )
     # Beyond the bottom rim, below the side's normal cone: distance to the rim circle.
     assert cone.signed_distance([0.0, 0.035, -0.012]) == pytest.approx(0.013, abs=ROUNDING_M)
 
@@ -54,9 +59,15 @@ def test_signed_distance_at_hand_computed_points():
     assert prism.signed_distance([0.0, 0.0, 0.06]) == pytest.approx(-inradius, abs=ROUNDING_M)
     # Straight out from the vertex on +x, inside that vertex's normal cone: distance to the vertex.
     vertex_x = 0.05 / math.sqrt(3.0)
-    assert prism.signed_distance([vertex_x + 0.01, 0.0, 0.06]) == pytest.approx(0.01, abs=ROUNDING_M)
-    assert prism.signed_distance([-inradius - 0.004, 0.01, 0.06]) == pytest.approx(0.004, abs=ROUNDING_M)
-    assert prism.signed_distance([-inradius - 0.003, 0.0, -0.004]) == pytest.approx(0.005, abs=ROUNDING_M)
+    assert prism.signed_distance([vertex_x + 0.01, 0.0, 0.06]) == pytest.approx(
+        0.01, abs=ROUNDING_M
+    )
+    assert prism.signed_distance([-inradius - 0.004, 0.01, 0.06]) == pytest.approx(
+        0.004, abs=ROUNDING_M
+    )
+    assert prism.signed_distance([-inradius - 0.003, 0.0, -0.004]) == pytest.approx(
+        0.005, abs=ROUNDING_M
+    )
 
 
 @pytest.mark.parametrize("obj", CATALOG, ids=lambda obj: obj.name)
@@ -107,7 +118,7 @@ def test_closest_surface_point_takes_one_point_and_gives_edge_and_face_normals()
         sphere.signed_distance([0.0, 0.0])
 
 
-# --- cross-sections ---------------------------------------------------------------------------------
+# --- cross-sections -------------------------------------------------------------------------------
 
 
 def test_rotating_cross_sections_are_circles_of_the_known_radius():
@@ -159,7 +170,8 @@ def test_polygon_sections_have_ccw_vertices_on_their_outward_unit_faces():
             v, n, w = polygon.vertices, polygon.normals, polygon.offsets
             following = np.roll(v, -1, axis=0)
             signed_area = 0.5 * np.sum(v[:, 0] * following[:, 1] - following[:, 0] * v[:, 1])
-            assert signed_area == pytest.approx(obj.volume / obj.height, rel=1e-12)  # CCW, right area
+            # Counter-clockwise, with the right area.
+            assert signed_area == pytest.approx(obj.volume / obj.height, rel=1e-12)
             np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-15)
             np.testing.assert_allclose(np.sum(n * v, axis=1), w, atol=1e-15)
             np.testing.assert_allclose(np.sum(n * following, axis=1), w, atol=1e-15)

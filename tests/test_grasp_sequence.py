@@ -500,7 +500,7 @@ def test_estimate_timeout_grasps_as_is():
     assert m.outcome is None
 
 
-# ----------------------------------------------------------------------------- retract and arm timeouts
+# ----------------------------------------------------------------------------- retract/arm timeouts
 
 @pytest.mark.parametrize("decision, after", [
     (SPHERE_ARM, Phase.ARM_COMPENSATION), (SPHERE_FINGERS, Phase.FINGER_COMPENSATION)])

@@ -1,4 +1,4 @@
-"""The hand model: generated from hand.py, with the structure and numbers of models/hand/README.md."""
+"""The hand model: generated from hand.py, with the structure and numbers of models/hand/README."""
 
 import math
 

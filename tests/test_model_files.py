@@ -30,8 +30,10 @@ def test_convex_meshes_are_watertight_outward_and_on_the_true_surface(obj):
     np.testing.assert_allclose(obj.signed_distance(vertices), 0.0, atol=2e-12)
     directed = {(int(f[i]), int(f[(i + 1) % 3])) for f in faces for i in range(3)}
     assert len(directed) == 3 * len(faces)  # no directed edge twice: consistent winding
-    assert all((b, a) in directed for a, b in directed)  # every edge shared by two faces: watertight
-    assert len(vertices) - len(directed) // 2 + len(faces) == 2  # Euler: a closed sphere-like surface
+    # Every edge shared by two faces: watertight.
+    assert all((b, a) in directed for a, b in directed)
+    # Euler: a closed sphere-like surface.
+    assert len(vertices) - len(directed) // 2 + len(faces) == 2
     a, b, c = (vertices[faces[:, i]] for i in range(3))
     cross = np.cross(b - a, c - a)
     assert np.all(np.linalg.norm(cross, axis=1) > 0.0)
@@ -113,7 +115,8 @@ def test_command_line_writes_the_model_files(tmp_path, capsys):
 
 def test_sdf_text_poses_centred_primitives_and_names_the_link_object():
     cylinder_sdf = objects.sdf_text(objects.get("cylinder_d40_h200"))
-    assert '<model name="cylinder_d40_h200">' in cylinder_sdf and '<link name="object">' in cylinder_sdf
+    assert '<model name="cylinder_d40_h200">' in cylinder_sdf
+    assert '<link name="object">' in cylinder_sdf
     assert "<pose>0 0 0.1 0 0 0</pose>" in cylinder_sdf
     assert "<cylinder><radius>0.02</radius><length>0.2</length></cylinder>" in cylinder_sdf
     assert "<drake:mesh_resolution_hint>0.005</drake:mesh_resolution_hint>" in cylinder_sdf
@@ -127,7 +130,7 @@ def test_sdf_text_poses_centred_primitives_and_names_the_link_object():
 
 @pytest.fixture(scope="module")
 def drake_scene():
-    """All 30 shipped SDFs parsed offline by URL into one plant, over a compliant table top at z = 0."""
+    """All 30 shipped SDFs parsed offline by URL into one plant, over a compliant table at z = 0."""
     from pydrake.geometry import AddCompliantHydroelasticProperties, Box, ProximityProperties
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser
@@ -172,7 +175,9 @@ def test_every_shipped_sdf_parses_into_one_body_with_the_analytic_mass_propertie
         np.testing.assert_allclose(I_Cm, obj.I_Cm, rtol=0.0, atol=1e-12 * np.abs(obj.I_Cm).max())
 
 
-def test_every_shipped_object_has_rigid_hydroelastic_collision_with_the_geometry_friction(drake_scene):
+def test_every_shipped_object_has_rigid_hydroelastic_collision_with_the_geometry_friction(
+    drake_scene,
+):
     from pydrake.geometry import HydroelasticContactRepresentation, Role
 
     plant, scene_graph, instances, context = drake_scene

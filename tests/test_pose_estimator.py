@@ -11,7 +11,11 @@ from pydrake.trajectories import PiecewisePolynomial
 from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import palm_over_object, solve_palm_pose
-from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
+from adagrasp_drake.sim.actuation import (
+    add_gravity_feedforward,
+    desired_state,
+    set_default_joint_positions,
+)
 from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig, add_scene
 from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderNoise
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor

@@ -1,4 +1,4 @@
-"""Q-distance: primitive wrenches, hand-derived distances and depths, the fast method against Qhull."""
+"""Q-distance: primitive wrenches, hand-derived distances and depths, the fast method vs Qhull."""
 
 import math
 
@@ -31,7 +31,7 @@ def sphere_grasp(directions, center=(0.0, 0.0, 0.0)):
 
 
 def random_spread_directions(rng, count):
-    """Directions spread around the sphere (their mean is short), so most grasps are force closure."""
+    """Directions spread over the sphere (their mean is short), so most grasps are force closure."""
     while True:
         directions = unit_rows(rng.normal(size=(count, 3)))
         if np.linalg.norm(directions.mean(axis=0)) < 0.3:
@@ -51,7 +51,7 @@ def box_grasp(rng, count, half=(0.02, 0.03, 0.1)):
 
 
 def symmetric_directions(rng, count):
-    """A regular polygon of contacts on a circle of latitude, antipodal pairs, or axis directions."""
+    """A regular polygon of contacts on a latitude circle, antipodal pairs, or axis directions."""
     kind = count % 3
     if kind == 0:
         angles = 2.0 * np.pi * np.arange(count) / count + rng.uniform(0.0, 2.0 * np.pi)
@@ -79,7 +79,8 @@ def edges_by_the_formula(normal, mu, n_edges):
     t1 /= np.linalg.norm(t1)
     t2 = np.cross(normal, t1)
     return [
-        normal + mu * (math.cos(2 * math.pi * j / n_edges) * t1 + math.sin(2 * math.pi * j / n_edges) * t2)
+        normal
+        + mu * (math.cos(2 * math.pi * j / n_edges) * t1 + math.sin(2 * math.pi * j / n_edges) * t2)
         for j in range(n_edges)
     ]
 
@@ -105,7 +106,9 @@ def test_primitive_wrenches_follow_the_formula_contact_major():
 def test_cone_edges_have_unit_normal_component_and_tangential_length_mu():
     rng = np.random.default_rng(1)
     normals = unit_rows(rng.normal(size=(20, 3)))
-    w = primitive_wrenches(np.zeros((20, 3)), normals, 0.4, center=np.zeros(3), torque_scale=1.0, n_edges=7)
+    w = primitive_wrenches(
+        np.zeros((20, 3)), normals, 0.4, center=np.zeros(3), torque_scale=1.0, n_edges=7
+    )
     forces = w[:, :3].reshape(20, 7, 3)
     along = np.einsum("ijk,ik->ij", forces, normals)
     # Unit normal part and tangential length mu, up to rounding (sums in SIMD/BLAS order).
@@ -129,8 +132,8 @@ def test_all_normals_up_symmetric_grasp_is_exactly_one_away(q):
 
 
 def test_normals_within_a_narrow_upward_cone_are_at_least_the_smallest_lift_away():
-    # With normals within 20° of +z and mu = 0.2 every edge has f_z >= cos 20° - 0.2 sin 20° > 0: the
-    # hyperplane x_fz = min f_z separates, so dQ >= min f_z.
+    # With normals within 20° of +z and mu = 0.2 every edge has f_z >= cos 20° - 0.2 sin 20° > 0:
+    # the hyperplane x_fz = min f_z separates, so dQ >= min f_z.
     rng = np.random.default_rng(2)
     for _ in range(50):
         tilt = np.radians(rng.uniform(0, 20, 5))
@@ -150,19 +153,22 @@ def test_single_contact_through_the_centre_is_exactly_one_away(mu, n_edges):
     # summing to zero over j: the nearest point is [n ; 0], at distance 1. (SciPy's NNLS stops at a
     # suboptimal point on exactly these inputs; the certificate check must catch it.)
     points, normals = sphere_grasp([[0.3, -0.8, 0.5]])
-    d = q_distance(points, normals, mu, center=np.zeros(3), torque_scale=1 / RADIUS, n_edges=n_edges)
+    d = q_distance(
+        points, normals, mu, center=np.zeros(3), torque_scale=1 / RADIUS, n_edges=n_edges
+    )
     assert d == pytest.approx(1.0, abs=1e-12)
 
 
 def test_two_antipodal_contacts_are_exactly_on_the_boundary():
-    # Each contact's edges lie in a 2-D affine plane (affine in cos θ, sin θ), so two contacts span at
-    # most 2 + 2 + 1 = 5 dimensions: W is flat in R^6 and never force closure. Antipodal, the two cone
-    # centres [±n ; 0] average to the origin, so the origin is in W: dQ = 0 exactly.
+    # Each contact's edges lie in a 2-D affine plane (affine in cos θ, sin θ), so two contacts span
+    # at most 2 + 2 + 1 = 5 dimensions: W is flat in R^6 and never force closure. Antipodal, the two
+    # cone centres [±n ; 0] average to the origin, so the origin is in W: dQ = 0 exactly.
     points, normals = sphere_grasp([[1.0, 2.0, -0.5], [-1.0, -2.0, 0.5]])
     # exact: the origin is within 1e-16 of W (snap tolerance 1e-12 x scale) and W is flat
     # (6th singular value 1e-16 against the 1e-9 rank tolerance), so the code returns 0.0.
     for q in quality.Q_SHAPES:
-        assert q_distance(points, normals, 0.7, center=np.zeros(3), torque_scale=1 / RADIUS, q=q) == 0.0
+        d = q_distance(points, normals, 0.7, center=np.zeros(3), torque_scale=1 / RADIUS, q=q)
+        assert d == 0.0
     assert not is_force_closure(points, normals, 0.7, center=np.zeros(3), torque_scale=1 / RADIUS)
 
 
@@ -173,7 +179,8 @@ def test_two_contacts_are_never_force_closure():
     outcomes = set()
     for _ in range(300):
         points, normals = sphere_grasp(rng.normal(size=(2, 3)))
-        d = q_distance(points, normals, rng.uniform(0.2, 1.0), center=np.zeros(3), torque_scale=1 / RADIUS)
+        mu = rng.uniform(0.2, 1.0)
+        d = q_distance(points, normals, mu, center=np.zeros(3), torque_scale=1 / RADIUS)
         assert d >= 0.0
         outcomes.add(d == 0.0)  # exact: a flat W holding the origin gets 0.0 by an explicit branch
     assert outcomes == {True, False}
@@ -186,7 +193,7 @@ def test_two_contacts_whose_line_leaves_both_cones_are_strictly_outside():
 
 
 def cube_frictionless_grasp(half, offset):
-    """Four frictionless contacts per face of a cube, at the face centre ± offset along each in-face axis."""
+    """Four frictionless contacts per cube face, at its centre ± offset along each in-face axis."""
     points, normals = [], []
     for axis in range(3):
         for sign in (1.0, -1.0):
@@ -203,10 +210,11 @@ def cube_frictionless_grasp(half, offset):
 
 @pytest.mark.parametrize("q, depth", [("ball", 1 / math.sqrt(3)), ("cube", 1 / 3), ("cross", 1.0)])
 def test_frictionless_cube_grasp_has_the_derived_depth(q, depth):
-    # The contact on face +x at (a, y, z) gives [-e_x ; l (0, -z, y)]: W = conv{s e_fk + c σ e_τl, l != k}
-    # with c = l d, so h_W(u) = max_k (|u_fk| + c max_{l != k} |u_τl|). For c <= 1 the minimum of h_W
-    # over unit u (ball) is c / √3 at u = (0 ; 1, 1, 1) / √3; over |u|_1 = 1 (cube Q) it is c / 3; the
-    # cross-polytope's vertices c e_τl are in W (the mean of ±e_fk + c e_τl), and no more: depth c.
+    # The contact on face +x at (a, y, z) gives [-e_x ; l (0, -z, y)]:
+    # W = conv{s e_fk + c σ e_τl, l != k} with c = l d, so h_W(u) = max_k (|u_fk| + c max_{l != k}
+    # |u_τl|). For c <= 1 the minimum of h_W over unit u (ball) is c / √3 at u = (0 ; 1, 1, 1) / √3;
+    # over |u|_1 = 1 (cube Q) it is c / 3; the cross-polytope's vertices c e_τl are in W (the mean
+    # of ±e_fk + c e_τl), and no more: depth c.
     half, offset = 0.05, 0.02
     scale = 1 / (math.sqrt(3) * half)  # rho = the cube's corner distance
     c = scale * offset
@@ -217,9 +225,9 @@ def test_frictionless_cube_grasp_has_the_derived_depth(q, depth):
 
 @pytest.mark.parametrize("q, depth", [("ball", 1 / math.sqrt(6)), ("cube", 1 / 6), ("cross", 1.0)])
 def test_shifted_cross_polytope_has_the_derived_depth(q, depth):
-    # W = δ + conv{±e_i}: facets s . (x - δ) <= 1 for sign vectors s, so with |a| = 1 the offsets are
-    # b = -(1 + s . δ) / √6 and min_s (1 + s . δ) = 1 - |δ|_1; h_Q(s / √6) is 1 (ball), √6 (cube),
-    # 1/√6 (cross).
+    # W = δ + conv{±e_i}: facets s . (x - δ) <= 1 for sign vectors s, so with |a| = 1 the offsets
+    # are b = -(1 + s . δ) / √6 and min_s (1 + s . δ) = 1 - |δ|_1; h_Q(s / √6) is 1 (ball), √6
+    # (cube), 1/√6 (cross).
     shift = np.array([0.1, -0.05, 0.2, 0.0, 0.03, -0.12])
     w = np.vstack((np.eye(6), -np.eye(6))) + shift
     expected = -(1.0 - np.abs(shift).sum()) * depth
@@ -253,10 +261,12 @@ def test_origin_on_the_boundary_of_a_full_rank_grasp_hull_gives_exactly_zero():
     # other normal has n_x > 0, so f_x >= 0 on all of W: the origin is on the boundary. Rank 6.
     s = 1 / math.sqrt(2)
     points = np.array(
-        [[0, 0, 0.05], [0, 0, -0.05], [-0.05, 0.01, 0.02], [-0.05, -0.02, -0.01], [-0.04, 0.03, 0.0],
-         [-0.04, 0.0, 0.03], [-0.03, -0.03, -0.03]]
+        [[0, 0, 0.05], [0, 0, -0.05], [-0.05, 0.01, 0.02], [-0.05, -0.02, -0.01],
+         [-0.04, 0.03, 0.0], [-0.04, 0.0, 0.03], [-0.03, -0.03, -0.03]]
     )
-    normals = np.array([[0, 0, -1], [0, 0, 1], [1, 0, 0], [s, s, 0], [s, -s, 0], [s, 0, s], [s, 0, -s]])
+    normals = np.array(
+        [[0, 0, -1], [0, 0, 1], [1, 0, 0], [s, s, 0], [s, -s, 0], [s, 0, s], [s, 0, -s]]
+    )
     w = primitive_wrenches(points, normals, 0.0, center=np.zeros(3), torque_scale=20.0, n_edges=3)
     assert np.linalg.matrix_rank(w[::3] - w[0]) == 6
     # exact: the raw depth is ~1e-17, far inside the 1e-12 x scale band the code snaps to 0.0
@@ -286,8 +296,9 @@ def test_spread_grasp_is_force_closure_and_grows_more_negative_with_friction():
 
 
 def random_case(rng, index):
-    """A random grasp for the comparison: (points, normals, mu, center, torque_scale, n_edges, q)."""
-    count, n_edges, mu = int(rng.integers(3, 7)), int(rng.integers(4, 9)), float(rng.uniform(0.2, 1.0))
+    """A random grasp to compare on: (points, normals, mu, center, torque_scale, n_edges, q)."""
+    count, n_edges = int(rng.integers(3, 7)), int(rng.integers(4, 9))
+    mu = float(rng.uniform(0.2, 1.0))
     kind = index % 4
     if kind == 0:
         points, normals = sphere_grasp(random_spread_directions(rng, count))
@@ -338,9 +349,8 @@ def test_qhull_answers_when_the_expanding_polytope_fails_a_check(monkeypatch):
     points, normals = sphere_grasp(np.vstack((np.eye(3), -np.eye(3))) + 0.1)
     expected = q_distance(points, normals, 0.5, center=np.zeros(3), torque_scale=1 / RADIUS)
     monkeypatch.setattr(quality, "_epa_depth", failing)
-    assert q_distance(points, normals, 0.5, center=np.zeros(3), torque_scale=1 / RADIUS) == pytest.approx(
-        expected, abs=1e-12
-    )
+    fallback = q_distance(points, normals, 0.5, center=np.zeros(3), torque_scale=1 / RADIUS)
+    assert fallback == pytest.approx(expected, abs=1e-12)
 
 
 def test_nnls_and_wolfe_nearest_points_agree_outside():
@@ -364,16 +374,18 @@ def test_ball_distance_is_invariant_under_rotating_the_wrench_set():
     rng = np.random.default_rng(5)
     for index in range(200):
         points, normals, mu, center, scale, n_edges, _ = random_case(rng, index)
-        w = primitive_wrenches(points, normals, mu, center=center, torque_scale=scale, n_edges=n_edges)
+        w = primitive_wrenches(
+            points, normals, mu, center=center, torque_scale=scale, n_edges=n_edges
+        )
         r = rotation(rng)
         rotated = np.hstack((w[:, :3] @ r.T, w[:, 3:] @ r.T))
         assert wrench_q_distance(rotated) == pytest.approx(wrench_q_distance(w), abs=1e-9)
 
 
 def test_ball_distance_is_invariant_under_a_rigid_motion_of_the_grasp():
-    # A rotation about x keeps the cone-frame rule (a = e_x while |n_x| < 0.9, and R e_x = e_x), so the
-    # rotated grasp has the rotated edges; a general rotation turns each linearised cone about its
-    # normal, a different (equally valid) linearisation.
+    # A rotation about x keeps the cone-frame rule (a = e_x while |n_x| < 0.9, and R e_x = e_x), so
+    # the rotated grasp has the rotated edges; a general rotation turns each linearised cone about
+    # its normal, a different (equally valid) linearisation.
     rng = np.random.default_rng(6)
     checked = 0
     for index in range(400):
@@ -385,7 +397,9 @@ def test_ball_distance_is_invariant_under_a_rigid_motion_of_the_grasp():
         r = np.array([[1, 0, 0], [0, cos, -sin], [0, sin, cos]])
         shift = rng.normal(size=3) * 0.1
         moved = dict(center=center @ r.T + shift, torque_scale=scale, n_edges=n_edges)
-        original = q_distance(points, normals, mu, center=center, torque_scale=scale, n_edges=n_edges)
+        original = q_distance(
+            points, normals, mu, center=center, torque_scale=scale, n_edges=n_edges
+        )
         moved_distance = q_distance(points @ r.T + shift, normals @ r.T, mu, **moved)
         assert moved_distance == pytest.approx(original, abs=1e-9)
         checked += 1
@@ -456,5 +470,7 @@ def test_bad_wrench_sets_are_rejected_naming_the_field():
 
 def test_normals_within_tolerance_are_accepted_and_renormalised():
     normals = np.tile([0.0, 0.0, 1.0 + 5e-7], (3, 1))
-    w = primitive_wrenches(GOOD["points"], normals, 0.5, center=np.zeros(3), torque_scale=1.0, n_edges=4)
+    w = primitive_wrenches(
+        GOOD["points"], normals, 0.5, center=np.zeros(3), torque_scale=1.0, n_edges=4
+    )
     np.testing.assert_allclose(w[:, 2], 1.0, atol=1e-15)

@@ -60,7 +60,7 @@ def _arriving_direction(rng, normal):
             return u
 
 
-# --- random rays from outside ----------------------------------------------------------------------
+# --- random rays from outside ---------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", ONE_PER_KIND)
@@ -135,7 +135,7 @@ def test_object_frame_and_world_frame_at_identity_give_the_same_hit(name):
     np.testing.assert_allclose(world.normal, local.normal, rtol=0.0, atol=ROUNDING_M)
 
 
-# --- hand-computed hits ----------------------------------------------------------------------------
+# --- hand-computed hits ---------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("z", [0.001, 0.07, 0.199])
@@ -170,7 +170,8 @@ def test_vertical_rays_hit_the_cylinder_caps():
 
 
 def test_diagonal_ray_hits_a_cone_side_at_the_computed_point():
-    # Cone a = 0.03, h = 0.1: side x = 0.03 - 0.3 z. The ray (0.1 - s, 0, 0.1 - s) meets it at s = 1/13.
+    # Cone a = 0.03, h = 0.1: side x = 0.03 - 0.3 z. The ray (0.1 - s, 0, 0.1 - s) meets it at
+    # s = 1/13.
     cone = objects.get("cone_d60_h100")
     hit = cone.ray_intersection([0.1, 0.0, 0.1], [-1.0, 0.0, -1.0])
     s = 0.1 / 1.3
@@ -232,7 +233,8 @@ def test_a_ray_along_an_inverted_frustums_slant_line_touches_it_first_at_the_bot
 
 
 def test_vertical_rays_hit_an_inverted_frustums_side_from_below_and_its_top_from_above():
-    # Cup a = 0.02, b = 0.035, h = 0.09: radius 0.03 at z = 0.09 * 0.01 / 0.015 = 0.06; apex below O.
+    # Cup a = 0.02, b = 0.035, h = 0.09: radius 0.03 at z = 0.09 * 0.01 / 0.015 = 0.06; the apex
+    # is below O.
     cup = objects.get("frustum_d40_d70_h90")
     side = cup.ray_intersection([0.03, 0.0, -0.1], [0.0, 0.0, 1.0])
     assert side.face == "side"
@@ -345,7 +347,7 @@ def test_hit_arrays_are_read_only():
         hit.normal[0] = 1.0
 
 
-# --- misses and touches ----------------------------------------------------------------------------
+# --- misses and touches ---------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("clearance", [1e-10, 1e-6, 1e-3])
@@ -402,7 +404,7 @@ def test_rays_pointing_away_from_each_shape_miss(name):
         assert obj.ray_intersection(origin, -u) is not None
 
 
-# --- rays from inside ------------------------------------------------------------------------------
+# --- rays from inside -----------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("name", ONE_PER_KIND)
@@ -465,7 +467,7 @@ def test_a_ray_starting_on_a_cylinders_side_hits_at_t_zero_either_way():
     assert outward.from_inside and not inward.from_inside
 
 
-# --- bad input -------------------------------------------------------------------------------------
+# --- bad input ------------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,8 @@ def test_feedforward_gives_each_master_its_coupled_followers_load(scene):
     plant = scene.plant
     P = gravity_feedforward_matrix(plant)
     assert P.shape == (22, plant.num_velocities())
-    row = {plant.get_joint_actuator(i).joint().name(): int(plant.get_joint_actuator(i).input_start())
+    row = {plant.get_joint_actuator(i).joint().name():
+           int(plant.get_joint_actuator(i).input_start())
            for i in plant.GetJointActuatorIndices()}
     middle = plant.GetJointByName("ring_middle").velocity_start()
     distal = plant.GetJointByName("ring_distal").velocity_start()

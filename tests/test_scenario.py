@@ -15,7 +15,6 @@ import re
 from pathlib import Path
 
 import pytest
-import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
@@ -201,13 +200,16 @@ MALFORMED = [
      ["sequence.max_arm_compensations", "[0, 5]"]),
     ("lift-zero", "sequence: {lift_mm: 0}\n", ["sequence.lift_mm"]),
     # faults
-    ("unknown-fault-key", "faults: {broken_fingers: [thumb]}\n", ["faults.broken_fingers", "unknown"]),
-    ("unicode-fault-key", "faults: {stück_fingers: [thumb]}\n", ["faults.stück_fingers", "unknown"]),
+    ("unknown-fault-key", "faults: {broken_fingers: [thumb]}\n",
+     ["faults.broken_fingers", "unknown"]),
+    ("unicode-fault-key", "faults: {stück_fingers: [thumb]}\n",
+     ["faults.stück_fingers", "unknown"]),
     ("unknown-stuck-finger", "faults: {stuck_fingers: [pinky]}\n",
      ["faults.stuck_fingers", "'pinky'", "thumb, index, middle, ring, little"]),
     ("unicode-dead-finger", "faults: {dead_sensor_fingers: [拇指]}\n",
      ["faults.dead_sensor_fingers", "'拇指'", "thumb, index, middle, ring, little"]),
-    ("capitalised-finger", "faults: {stuck_fingers: [Thumb]}\n", ["faults.stuck_fingers", "'Thumb'"]),
+    ("capitalised-finger", "faults: {stuck_fingers: [Thumb]}\n",
+     ["faults.stuck_fingers", "'Thumb'"]),
     ("finger-twice", "faults: {dead_sensor_fingers: [ring, ring]}\n",
      ["faults.dead_sensor_fingers", "twice"]),
     ("string-for-finger-list", "faults: {stuck_fingers: thumb}\n",
@@ -725,7 +727,8 @@ def test_partial_file_keeps_the_other_defaults(tmp_path):
     scenario = load_scenario(path)
     assert scenario.controller.contact_force_n == 0.2 and scenario.sequence.lift_mm == 50.0
     assert scenario.controller.approach_speed_mm_s == ControllerOptions().approach_speed_mm_s
-    assert scenario.object == "sphere_d72" and plain_data(scenario.plant) == plain_data(Scenario().plant)
+    assert scenario.object == "sphere_d72"
+    assert plain_data(scenario.plant) == plain_data(Scenario().plant)
 
 
 def test_dumped_scenario_loads_back_equal(tmp_path):

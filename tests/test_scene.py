@@ -161,7 +161,8 @@ def test_distal_joint_follows_the_middle_joint_while_moving_and_pressing_the_tab
                              desired_state(plant, scene.hand, closed)[:15]])
     trajectory = PiecewisePolynomial.FirstOrderHold([0.0, 0.05, 0.35, 1.0], knots)
     fingers_source = builder.AddSystem(TrajectorySource(trajectory, output_derivative_order=1))
-    builder.Connect(fingers_source.get_output_port(), plant.get_desired_state_input_port(scene.hand))
+    builder.Connect(fingers_source.get_output_port(),
+                    plant.get_desired_state_input_port(scene.hand))
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
@@ -170,8 +171,9 @@ def test_distal_joint_follows_the_middle_joint_while_moving_and_pressing_the_tab
 
     def probe(c):
         force = plant.get_contact_results_output_port().Eval(c)
-        table_force = sum(np.linalg.norm(force.hydroelastic_contact_info(i).F_Ac_W().translational())
-                          for i in range(force.num_hydroelastic_contacts()))
+        table_force = sum(
+            np.linalg.norm(force.hydroelastic_contact_info(i).F_Ac_W().translational())
+            for i in range(force.num_hydroelastic_contacts()))
         return diagram_time(c), max(_coupler_gaps(plant, c)), table_force
 
     def diagram_time(c):

@@ -12,7 +12,7 @@ from adagrasp_drake import objects
 from adagrasp_drake.objects import Cuboid, Cylinder, Frustum, Prism, Sphere
 
 
-# --- mass properties --------------------------------------------------------------------------------
+# --- mass properties ------------------------------------------------------------------------------
 
 
 def _revolved_mass_properties(radius_at, height, density):
@@ -53,12 +53,13 @@ def test_prism_mass_properties_match_triple_quadrature():
     rc = s / math.sqrt(3.0)
 
     def integral(f):
-        """rho times the integral of f(p) over the prism: x across the triangle, y between its sides."""
+        """rho times the integral of f(p) over the prism: x across the triangle, y between sides."""
         half_width = lambda x: (rc - x) / math.sqrt(3.0)  # noqa: E731
         integrand = lambda z, y, x: f(np.array([x, y, z]))  # noqa: E731
         lower = lambda x: -half_width(x)  # noqa: E731
         opts = dict(epsabs=1e-16, epsrel=1e-11)
-        return rho * integrate.tplquad(integrand, -0.5 * rc, rc, lower, half_width, 0.0, h, **opts)[0]
+        value = integrate.tplquad(integrand, -0.5 * rc, rc, lower, half_width, 0.0, h, **opts)[0]
+        return rho * value
 
     mass = integral(lambda p: 1.0)
     com = np.array([integral(lambda p, i=i: p[i]) for i in range(3)]) / mass
@@ -105,7 +106,8 @@ def test_simple_shapes_have_the_textbook_mass_properties():
     np.testing.assert_allclose(cone.p_OCm, [0.0, 0.0, 0.025], atol=1e-15)
     np.testing.assert_allclose(
         cone.I_Cm.diagonal(),
-        [0.15 * cone.mass * 0.03**2 + 0.0375 * cone.mass * 0.1**2] * 2 + [0.3 * cone.mass * 0.03**2],
+        [0.15 * cone.mass * 0.03**2 + 0.0375 * cone.mass * 0.1**2] * 2
+        + [0.3 * cone.mass * 0.03**2],
         rtol=1e-12,
     )
 
@@ -118,7 +120,7 @@ def test_max_distance_from_com_bounds_and_is_attained_by_surface_points(obj):
     assert distances.max() >= obj.max_distance_from_com - 1e-6
 
 
-# --- symmetry ---------------------------------------------------------------------------------------
+# --- symmetry -------------------------------------------------------------------------------------
 
 
 def test_symmetry_periods_and_largest_yaw_errors():
@@ -131,7 +133,8 @@ def test_symmetry_periods_and_largest_yaw_errors():
     assert objects.get("cuboid_50x50x100").max_dtheta == pytest.approx(math.pi / 4.0)
     assert objects.get("prism_s50_h120").symmetry_period == pytest.approx(2.0 * math.pi / 3.0)
     assert objects.get("prism_s50_h120").max_dtheta == pytest.approx(math.pi / 3.0)
-    assert not objects.get("prism_s50_h120").rotating and not objects.get("block_31x62x100").rotating
+    assert not objects.get("prism_s50_h120").rotating
+    assert not objects.get("block_31x62x100").rotating
 
 
 def test_prism_maps_onto_itself_under_its_symmetry_period():
@@ -146,17 +149,29 @@ def test_prism_maps_onto_itself_under_its_symmetry_period():
 
 
 
-# --- construction, names and summaries -------------------------------------------------------------
+# --- construction, names and summaries ------------------------------------------------------------
 
 
 INVALID = [
-    (lambda: Cylinder(radius=-0.01, height=0.1), r"cylinder\.radius must be a finite number > 0 m, got -0\.01"),
-    (lambda: Cylinder(0.02, float("nan")), r"cylinder\.height must be a finite number > 0 m, got nan"),
+    (
+        lambda: Cylinder(radius=-0.01, height=0.1),
+        r"cylinder\.radius must be a finite number > 0 m, got -0\.01",
+    ),
+    (
+        lambda: Cylinder(0.02, float("nan")),
+        r"cylinder\.height must be a finite number > 0 m, got nan",
+    ),
     (lambda: Prism(float("inf"), 0.1), r"prism\.side must be a finite number > 0 m, got inf"),
     (lambda: Sphere("big"), r"sphere\.radius must be a finite number > 0 m, got 'big'"),
     (lambda: Sphere(True), r"sphere\.radius must be a finite number > 0 m, got True"),
-    (lambda: Frustum(0.03, -0.001, 0.1), r"frustum\.top_radius must be a finite number >= 0 m, got -0\.001"),
-    (lambda: Sphere(0.03, density=0), r"sphere\.density must be a finite number > 0 kg/m\^3, got 0"),
+    (
+        lambda: Frustum(0.03, -0.001, 0.1),
+        r"frustum\.top_radius must be a finite number >= 0 m, got -0\.001",
+    ),
+    (
+        lambda: Sphere(0.03, density=0),
+        r"sphere\.density must be a finite number > 0 kg/m\^3, got 0",
+    ),
     (
         lambda: Cuboid(0.03, 0.04, 0.05, friction_table=2.0),
         r"cuboid\.friction_table must be a finite number in \(0, 2\), got 2\.0",
@@ -165,12 +180,15 @@ INVALID = [
         lambda: Sphere(0.03, friction_fingertip=0.0),
         r"sphere\.friction_fingertip must be a finite number in \(0, 2\), got 0\.0",
     ),
-    # Slippery fingertips leave the object geometry a low coefficient; the table's must stay reachable.
+    # Slippery fingertips leave the object geometry a low mu; the table's must stay reachable.
     (
         lambda: Sphere(0.03, friction_fingertip=0.2, friction_table=0.5),
         r"sphere\.friction_table must be < 2 \* 0\.111.*, got 0\.5",
     ),
-    (lambda: Sphere(0.03, name="a ball"), r"sphere\.name must be a non-empty string.*, got 'a ball'"),
+    (
+        lambda: Sphere(0.03, name="a ball"),
+        r"sphere\.name must be a non-empty string.*, got 'a ball'",
+    ),
 ]
 
 

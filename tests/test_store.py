@@ -105,7 +105,8 @@ def test_a_store_from_before_identities_and_scenarios_opens_and_refuses_to_resum
 
 def test_a_campaign_refuses_a_store_whose_rules_changed_and_resumes_when_allowed(
         tmp_path, monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH",
+                       os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     config, specs = _specs(tmp_path)
     store = tmp_path / "s.sqlite"
     run = run_campaign(config, store, workers=2, progress=False, runner="campaign_runners:die")
@@ -131,7 +132,8 @@ def test_a_campaign_refuses_a_store_whose_rules_changed_and_resumes_when_allowed
 
 
 def test_a_stored_trial_drawn_with_another_error_is_refused_naming_its_key(tmp_path, monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH",
+                       os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     config, specs = _specs(tmp_path)
     store = tmp_path / "s.sqlite"
     run_campaign(config, store, workers=2, progress=False, runner="campaign_runners:die")
@@ -192,7 +194,8 @@ def _older_layout(scenario: dict) -> dict:
 
 
 def test_a_store_of_the_older_scenario_layout_resumes_and_replays(tmp_path, monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH",
+                       os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
     config, specs = _specs(tmp_path)
     store = tmp_path / "s.sqlite"
     run_campaign(config, store, workers=2, progress=False, runner="campaign_runners:die")

@@ -12,7 +12,11 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from adagrasp_drake.robot import hand
 from adagrasp_drake.paths import make_parser
-from adagrasp_drake.sim.actuation import add_gravity_feedforward, desired_state, set_default_joint_positions
+from adagrasp_drake.sim.actuation import (
+    add_gravity_feedforward,
+    desired_state,
+    set_default_joint_positions,
+)
 from adagrasp_drake.systems.tactile import (
     FINGER_FIELDS,
     TactileNoise,
@@ -67,7 +71,8 @@ def _press_scene(block_first: bool, contact_model: str = "hydroelastic_with_fall
     pressed = dict(start, index_proximal=0.55, index_middle=0.4, middle_proximal=0.3,
                    middle_middle=0.3)
     set_default_joint_positions(plant, start)
-    knots = np.column_stack([desired_state(plant, hand_model, q) for q in (start, pressed, pressed)])
+    knots = np.column_stack(
+        [desired_state(plant, hand_model, q) for q in (start, pressed, pressed)])
     source = builder.AddSystem(TrajectorySource(
         PiecewisePolynomial.FirstOrderHold([0.0, 0.3, 1.0], knots)))
     builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(hand_model))
