@@ -5,9 +5,10 @@ Run by hand: ``python benchmarks/bench_noise.py [--seeds 3] [--workers 2]``. Eac
 tactile location noise sigma (0 to 4 mm, encoders exact) and at each joint-encoder noise sigma
 (tactile exact), ``--seeds`` seeds per level, in parallel trial processes (the campaign's local
 pool). It prints per level the success rate and the estimation error (each component's first
-estimate against the truth, as in ``adagrasp report``: position mm, angle deg, mean and max), then, per experiment, the first level
-whose mean estimation error reaches the paper's hardware figures (about 3 mm and 4 deg) with its
-success rate, and the first level whose success rate falls below the noise-free one.
+estimate against the truth, as in ``adagrasp report``: position mm, angle deg, mean and max), then,
+per experiment, the first level whose mean estimation error reaches the paper's hardware figures
+(about 3 mm and 4 deg) with its success rate, and the first level whose success rate falls below the
+noise-free one.
 """
 
 import argparse

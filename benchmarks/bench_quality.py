@@ -1,9 +1,10 @@
 """Wall time of the Q-distance: the expanding-polytope method against full Qhull facet enumeration.
 
-Run by hand: ``python benchmarks/bench_quality.py``. For 4 and 5 fingertip contacts with 8 cone edges
-(random force-closure grasps on the Φ72 sphere, fixed seed) prints the median and largest time of
-:func:`~adagrasp_drake.grasp.quality.q_distance`, of :func:`~adagrasp_drake.grasp.quality.q_distance_reference`
-and of the bare ``scipy.spatial.ConvexHull`` call inside it, and the largest disagreement.
+Run by hand: ``python benchmarks/bench_quality.py``. For 4 and 5 fingertip contacts with 8 cone
+edges (random force-closure grasps on the Φ72 sphere, fixed seed) prints the median and largest time
+of :func:`~adagrasp_drake.grasp.quality.q_distance`, of
+:func:`~adagrasp_drake.grasp.quality.q_distance_reference` and of the bare
+``scipy.spatial.ConvexHull`` call inside it, and the largest disagreement.
 """
 
 import time
@@ -22,14 +23,19 @@ CASES = 300
 SEED = 72
 
 
-def force_closure_grasps(contacts: int, cases: int, rng: np.random.Generator) -> list[tuple[np.ndarray, ...]]:
-    """``cases`` random force-closure grasps (points, inward normals) with ``contacts`` on the sphere."""
+def force_closure_grasps(
+    contacts: int, cases: int, rng: np.random.Generator
+) -> list[tuple[np.ndarray, ...]]:
+    """``cases`` random force-closure grasps (points, inward normals) of ``contacts`` each."""
     grasps = []
     while len(grasps) < cases:
         directions = rng.normal(size=(contacts, 3))
         directions /= np.linalg.norm(directions, axis=1, keepdims=True)
         points, normals = RADIUS * directions, -directions
-        if q_distance(points, normals, MU, center=np.zeros(3), torque_scale=1 / RADIUS, n_edges=N_EDGES) < 0:
+        d = q_distance(
+            points, normals, MU, center=np.zeros(3), torque_scale=1 / RADIUS, n_edges=N_EDGES
+        )
+        if d < 0:
             grasps.append((points, normals))
     return grasps
 
@@ -45,7 +51,7 @@ def wall_times(function, grasps) -> tuple[np.ndarray, list[float]]:
 
 
 def quality_rows() -> list[str]:
-    """One table row per contact count: median / max ms of the fast, the reference and Qhull alone."""
+    """One table row per contact count: median / max ms of the fast, the reference, Qhull alone."""
     rng = np.random.default_rng(SEED)
     arguments = dict(center=np.zeros(3), torque_scale=1 / RADIUS, n_edges=N_EDGES)
 
@@ -102,14 +108,15 @@ def map_rows() -> list[str]:
         both = np.add(direct_times, compensated_times)
         rows.append(
             f"{name:<20} {np.median(direct_times):>9.3f} {np.median(compensated_times):>8.3f} "
-            f"{np.median(both):>9.3f} {both.min():>9.3f} {direct.reg_fc:>6} {compensated.reg_fc:>7} "
-            f"{direct.mean_dq:>11.4f} {compensated.mean_dq:>12.4f}"
+            f"{np.median(both):>9.3f} {both.min():>9.3f} {direct.reg_fc:>6} "
+            f"{compensated.reg_fc:>7} {direct.mean_dq:>11.4f} {compensated.mean_dq:>12.4f}"
         )
     return rows
 
 
 def main() -> None:
-    print("Q-distance wall time, ms (ball Q, random force-closure grasps on the Φ72 sphere, mu = 0.5)")
+    print("Q-distance wall time, ms (ball Q, random force-closure grasps on the Φ72 sphere, "
+          "mu = 0.5)")
     print(
         f"{'contacts x edges':<16} {'cases':>5} {'fast med':>9} {'fast max':>8} {'ref med':>9} "
         f"{'ref max':>8} {'Qhull med':>9} {'facets':>7} {'max |diff|':>10}"
