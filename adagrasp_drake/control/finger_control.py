@@ -52,6 +52,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.finger_kinematics import FINGER, UnreachableError
 
@@ -106,10 +107,10 @@ class FingerCommand:
     E: np.ndarray = field(default_factory=lambda: np.zeros(3))
     d: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
     I: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    contact_force: float = 0.1
+    contact_force: float = FingerApproach.contact_force
     grasp_force: float = 0.0
-    speed: float = 0.004
-    overtravel: float = 0.015
+    speed: float = FingerApproach.approach_speed
+    overtravel: float = FingerApproach.overtravel
     lead_speed: float | None = None
 
     def __post_init__(self):

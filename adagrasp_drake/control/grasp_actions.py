@@ -22,7 +22,12 @@ from adagrasp_drake.grasp import forces
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import solve_palm_pose
 from adagrasp_drake.robot.arm_motion import straight_palm_waypoints
-from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, FingerCommand, default_contact_force
+from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.control.finger_control import (
+    MAX_FINGERTIP_FORCE,
+    FingerCommand,
+    default_contact_force,
+)
 from adagrasp_drake.control.messages import HandCommand
 from adagrasp_drake.grasp.forces import GraspForceError
 from adagrasp_drake.grasp.kinematic_grasp import ApproachLine, GraspSimulator
@@ -103,18 +108,13 @@ def remaining_grasp(obj: ObjectModel, fingers, lines, dropped, *, grasp_force_sc
 class GraspActions:
     """The supervisor's toolkit for one planned grasp (see the module docstring).
 
-    ``contact_force`` (N) caps each finger's pre-grasp force (a finger low on a tall, light object
-    gets less: :func:`~adagrasp_drake.control.finger_control.default_contact_force`);
-    ``grasp_force_scale`` and ``min_grasp_force`` (N) turn the plan's ``F_g,i`` into the
-    commanded grasp forces; speeds in m/s (``lead_speed`` from the open hand to the lines'
-    starts, ``approach_speed`` along them), ``overtravel`` in m.
+    ``approach`` gives the fingers' forces, speeds and overtravel
+    (:class:`~adagrasp_drake.control.approach.FingerApproach`).
     """
 
     def __init__(self, plant: MultibodyPlant, obj: ObjectModel, plan: GraspPlan,
-                 X_WO_nominal: RigidTransform, *, contact_force: float = 0.1,
-                 approach_speed: float = 0.004, lead_speed: float = 0.025,
-                 overtravel: float = 0.030, grasp_force_scale: float = 1.5,
-                 min_grasp_force: float = 1.0):
+                 X_WO_nominal: RigidTransform, approach: FingerApproach = FingerApproach()):
+        contact_force, overtravel = approach.contact_force, approach.overtravel
         self.plant = plant
         self.obj = obj
         self.plan = plan
@@ -123,17 +123,17 @@ class GraspActions:
         self.simulator = GraspSimulator(obj, plan, overtravel=overtravel)
         self._context = plant.CreateDefaultContext()
         self._X_BN = [plan.X_OP.multiply(hand.FINGER_BASES[f]).inverse() for f in self.fingers]
-        self._speed = approach_speed
-        self._lead_speed = lead_speed
+        self._speed = approach.approach_speed
+        self._lead_speed = approach.lead_speed
         self._overtravel = overtravel
-        self._grasp_force_scale = grasp_force_scale
-        self._min_grasp_force = min_grasp_force
+        self._grasp_force_scale = approach.grasp_force_scale
+        self._min_grasp_force = approach.min_grasp_force
         self.contact_forces = tuple(
             min(contact_force, default_contact_force(obj, max(float(f.E[2]), 1e-3), f.d))
             if np.linalg.norm(np.asarray(f.d)[:2]) > 1e-9 else contact_force
             for f in plan.fingers)
         self.grasp_forces = tuple(
-            commanded_grasp_force(f.force, grasp_force_scale, min_grasp_force)
+            commanded_grasp_force(f.force, approach.grasp_force_scale, approach.min_grasp_force)
             for f in plan.fingers)
         self.probe = None if obj.rotating else _probe(obj, plan)
         """(finger, ApproachLine in N_c) of a finger the grasp does not use that touches a face

@@ -56,7 +56,10 @@ REGIONS = ("out", "grasp", "fc")
 missing ("grasp"); every finger that has a target in contact and ``dq < 0`` ("fc")."""
 
 OVERTRAVEL = 0.02
-"""Default travel past the expected contact before a finger counts as missed, m."""
+"""The quality maps' travel past the expected contact before a finger counts as missed, m: the
+maps, the robust quality and the compensation table read it from here. A simulated trial's
+fingers go 30 mm past (``FingerApproach.overtravel`` in the control layer, which also gives
+the trial's own kinematic replanning); the two figures differ today."""
 
 PALM_SAMPLE_SPACING = 0.004
 """Largest spacing of the samples on the palm and thumb-mount box surfaces, m. A Φ40 mm sphere

@@ -116,13 +116,7 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     obj = scene.object_model
     plan = grasp_plan_for(scene)
     c = scenario.controller
-    actions = GraspActions(plant, obj, plan, scene.X_WO_nominal,
-                           contact_force=c.contact_force_n,
-                           approach_speed=c.approach_speed_mm_s / 1000.0,
-                           lead_speed=c.lead_speed_mm_s / 1000.0,
-                           overtravel=c.overtravel_mm / 1000.0,
-                           grasp_force_scale=c.grasp_force_scale,
-                           min_grasp_force=c.min_grasp_force_n)
+    actions = GraspActions(plant, obj, plan, scene.X_WO_nominal, c.approach())
     sequence = scenario.sequence
     try:
         start = actions.start_arm(sequence.approach_height_mm / 1000.0)

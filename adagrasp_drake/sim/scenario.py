@@ -25,6 +25,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from adagrasp_drake.robot import hand
+from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
 from adagrasp_drake.sim.config_data import EqualByData, config_fields, plain_data
@@ -63,13 +64,22 @@ class ControllerOptions:
     on_force_n: float = ControlGains.on_force
     off_force_n: float = ControlGains.off_force
     debounce_samples: int = ControlGains.debounce
-    contact_force_n: float = 0.1
-    approach_speed_mm_s: float = 4.0
-    lead_speed_mm_s: float = 25.0
-    overtravel_mm: float = 30.0
-    grasp_force_scale: float = 1.5
-    min_grasp_force_n: float = 1.0
+    contact_force_n: float = FingerApproach.contact_force
+    approach_speed_mm_s: float = FingerApproach.approach_speed * 1000.0
+    lead_speed_mm_s: float = FingerApproach.lead_speed * 1000.0
+    overtravel_mm: float = FingerApproach.overtravel * 1000.0
+    grasp_force_scale: float = FingerApproach.grasp_force_scale
+    min_grasp_force_n: float = FingerApproach.min_grasp_force
     grasp_time_s: float = ControlGains.grasp_time
+
+    def approach(self) -> FingerApproach:
+        """The :class:`FingerApproach` these options give (SI units)."""
+        return FingerApproach(contact_force=self.contact_force_n,
+                              approach_speed=self.approach_speed_mm_s / 1000.0,
+                              lead_speed=self.lead_speed_mm_s / 1000.0,
+                              overtravel=self.overtravel_mm / 1000.0,
+                              grasp_force_scale=self.grasp_force_scale,
+                              min_grasp_force=self.min_grasp_force_n)
 
     def gains(self) -> ControlGains:
         """The :class:`ControlGains` these options give."""

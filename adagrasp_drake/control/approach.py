@@ -1,0 +1,42 @@
+"""FingerApproach: how the fingers reach, touch and squeeze, the one home of these defaults.
+
+The finger command, the grasp actions and the scenario's controller options all take their
+defaults from here (the options in mm, the rest in SI units). The kinematic grasp of the quality
+maps models the fingers' travel past the expected contact with its own figure,
+:data:`adagrasp_drake.grasp.kinematic_grasp.OVERTRAVEL`.
+"""
+
+import math
+from dataclasses import dataclass, fields
+
+
+@dataclass(frozen=True)
+class FingerApproach:
+    """The pre-grasp and grasp motion of the fingers (SI units).
+
+    ``contact_force`` (N): the force a finger holds once it touches in the pre-grasp, at most
+    (a finger low on a tall, light object gets less, see
+    :func:`~adagrasp_drake.control.finger_control.default_contact_force`). ``approach_speed``
+    (m/s): along the approach line, where a touch can come (at 4 mm/s the touch peaks near
+    0.1 N on a welded block, at 10 mm/s at 0.2-0.3 N); ``lead_speed`` (m/s): from the open hand
+    to the line's start and back in a retraction. ``overtravel`` (m): how far past the expected
+    contact a finger goes before it counts as missed. ``grasp_force_scale`` multiplies the
+    planned grasp forces (which already hold twice the weight), each then at least
+    ``min_grasp_force`` (N).
+    """
+
+    contact_force: float = 0.1
+    approach_speed: float = 0.004
+    lead_speed: float = 0.025
+    overtravel: float = 0.030
+    grasp_force_scale: float = 1.5
+    min_grasp_force: float = 1.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            may_be_zero = f.name == "min_grasp_force"
+            if not (isinstance(value, (int, float)) and math.isfinite(value)
+                    and (value >= 0 if may_be_zero else value > 0)):
+                raise ValueError(f"finger approach {f.name} must be a finite number "
+                                 f"{'>= 0' if may_be_zero else '> 0'}, got {value!r}")
