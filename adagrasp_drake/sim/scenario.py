@@ -29,6 +29,7 @@ from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
 from adagrasp_drake.sim.config_data import EqualByData, config_fields, plain_data
+from adagrasp_drake.systems import finger_controller, tactile
 from adagrasp_drake.sim.scene import LayoutConfig, PoseErrorConfig, SceneConfig, plant_config
 
 STRATEGIES = ("impedance", "force_coordination", "adaptive")
@@ -56,7 +57,7 @@ class ControllerOptions:
     along the lines.
     """
 
-    period_s: float = 0.002
+    period_s: float = finger_controller.PERIOD
     stiffness_n_m: float = ControlGains.stiffness
     damping_ns_m: float = ControlGains.damping
     mass_kg: float = ControlGains.mass
@@ -99,8 +100,8 @@ class TactileOptions:
     a generator seeded by the scenario's ``seed`` and the sample's number, so a trial repeats
     exactly."""
 
-    period_s: float = 0.002
-    on_threshold_n: float = 0.02
+    period_s: float = tactile.PERIOD
+    on_threshold_n: float = tactile.ON_THRESHOLD
     location_sigma_mm: float = 0.0
     force_sigma_n: float = 0.0
     encoder_sigma_rad: float = 0.0

@@ -26,6 +26,9 @@ from adagrasp_drake.control.messages import HandCommand
 from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.robot.joints import actuated_joint_names
 
+PERIOD = 0.002
+"""The controller's default period, s."""
+
 
 class HybridFingerController(LeafSystem):
     """The hybrid impedance/force controller of the five fingers (see the module docstring).
@@ -42,7 +45,7 @@ class HybridFingerController(LeafSystem):
     ``hand.FINGERS`` order. Raises ValueError for a period outside (0, 0.02] s.
     """
 
-    def __init__(self, plant: MultibodyPlant, hand_model, *, period: float = 0.002,
+    def __init__(self, plant: MultibodyPlant, hand_model, *, period: float = PERIOD,
                  gains: ControlGains = ControlGains(), impedance_only: bool = False):
         super().__init__()
         if not np.isfinite(period) or not 0 < period <= 0.02:

@@ -34,6 +34,10 @@ _PER_FINGER = sum(size for _, size in FINGER_FIELDS)
 _SLICES = {name: slice(start, start + size) for (name, size), start in
            zip(FINGER_FIELDS, np.cumsum([0] + [size for _, size in FINGER_FIELDS]))}
 """Where each field sits in a finger's row of the measurement vector."""
+PERIOD = 0.002
+"""The sensor's default sample period, s."""
+ON_THRESHOLD = 0.02
+"""The default normal force from which a fingertip reports a touch, N."""
 
 
 @dataclass(frozen=True)
@@ -232,8 +236,9 @@ class TactileSensor(LeafSystem):
     """
 
     def __init__(self, plant: MultibodyPlant, scene_graph: SceneGraph, object_bodies, *,
-                 fingers=hand.FINGERS, period: float = 0.002, noise: TactileNoise = TactileNoise(),
-                 on_threshold: float = 0.05, dead_fingers=()):
+                 fingers=hand.FINGERS, period: float = PERIOD,
+                 noise: TactileNoise = TactileNoise(), on_threshold: float = ON_THRESHOLD,
+                 dead_fingers=()):
         super().__init__()
         if not np.isfinite(period) or period <= 0:
             raise ValueError(f"tactile period must be > 0 s, got {period!r}")
