@@ -32,6 +32,7 @@ _PUBLIC = {
     "rule_for": "adagrasp_drake.grasp.compensation:rule_for",
     "estimate_pose_error": "adagrasp_drake.sensing.estimation:estimate_pose_error",
     "Scenario": "adagrasp_drake.sim.scenario:Scenario",
+    "PoseErrorConfig": "adagrasp_drake.sim.scene:PoseErrorConfig",
     "load_scenario": "adagrasp_drake.sim.scenario:load_scenario",
     "build_grasp_diagram": "adagrasp_drake.sim.diagram:build_grasp_diagram",
     "run_trial": "adagrasp_drake.sim.trial:run_trial",
