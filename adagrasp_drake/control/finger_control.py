@@ -1,8 +1,9 @@
 """Hybrid impedance/force control of one finger and its state function (our reconstruction).
 
-Pure math, no Drake systems: :class:`adagrasp_drake.systems.finger_controller.HybridFingerController`
-packs one :class:`FingerState` per finger into its discrete state and calls :func:`step` at the
-controller rate. Everything is in the finger's base frame B (``{finger}_base``), SI units.
+Pure math, no Drake systems:
+:class:`adagrasp_drake.systems.finger_controller.HybridFingerController` packs one
+:class:`FingerState` per finger into its discrete state and calls :func:`step` at the controller
+rate. Everything is in the finger's base frame B (``{finger}_base``), SI units.
 
 Conventions
 -----------
@@ -194,7 +195,8 @@ class ControlGains:
                              f"({self.on_force})")
 
     def touch_threshold(self, contact_force: float) -> float:
-        """F_on for a contact force setpoint F_c (N): ``on_force``, at most ``touch_fraction F_c``."""
+        """F_on for a contact force setpoint F_c (N): ``on_force``, at most
+        ``touch_fraction F_c``."""
         if contact_force > 0:
             return min(self.on_force, self.touch_fraction * contact_force)
         return self.on_force
@@ -209,7 +211,8 @@ class ControlGains:
         return 2.0 * self.tip_compliance * math.sqrt(self.tip_reference_force * max(force, 0.0))
 
     def release_threshold(self, contact_force: float) -> float:
-        """F_off (N): ``off_force``, at most ``F_c / 10`` (a rebound after the touch stays above)."""
+        """F_off (N): ``off_force``, at most ``F_c / 10`` (a rebound after the touch stays
+        above)."""
         return min(self.off_force, 0.1 * contact_force) if contact_force > 0 else self.off_force
 
 
@@ -249,7 +252,8 @@ class FingerState:
 
     _LAYOUT = (("mode", 1), ("s", 1), ("sigma", 1), ("length", 1), ("p0", 3), ("p1", 3),
                ("p2", 3), ("e", 3), ("e_dot", 3), ("xi", 1), ("x_touch", 3), ("on_count", 1),
-               ("off_count", 1), ("joint_leg", 1), ("q0", 3), ("q1", 3), ("line", 6), ("x_c", 3), ("xdot_c", 3), ("q_c", 3), ("v_c", 3))
+               ("off_count", 1), ("joint_leg", 1), ("q0", 3), ("q1", 3), ("line", 6),
+               ("x_c", 3), ("xdot_c", 3), ("q_c", 3), ("v_c", 3))
     SIZE = sum(n for _, n in _LAYOUT)
 
     @classmethod

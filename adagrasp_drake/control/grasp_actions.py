@@ -232,8 +232,8 @@ class GraspActions:
 
     def move(self, q_arm, X_WP_goal: RigidTransform, speed: float) -> Motion:
         """The palm on a straight line from where the arm joints ``q_arm`` (rad, 7) put it to
-        ``X_WP_goal`` at a mean ``speed`` (m/s). Raises :class:`~adagrasp_drake.robot.arm_ik.ArmIKError`
-        if out of reach."""
+        ``X_WP_goal`` at a mean ``speed`` (m/s). Raises
+        :class:`~adagrasp_drake.robot.arm_ik.ArmIKError` if out of reach."""
         q_start = dict(zip(ARM_JOINTS, map(float, q_arm)))
         distance = np.linalg.norm(X_WP_goal.translation() - self._palm(q_arm).translation())
         waypoints = straight_palm_waypoints(self.plant, self._context, q_start, X_WP_goal)
@@ -256,7 +256,8 @@ class GraspActions:
                       2.0 * amplitude / speed)
 
 
-def _base_line(X_BN: RigidTransform, line: ApproachLine) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _base_line(X_BN: RigidTransform,
+               line: ApproachLine) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(E, d, I) of ``line`` in a finger's base frame (``X_BN``), rebuilt from the tip target so
     that the controller's tip-contact convention (tip centre ``E - r d``) holds for pad contacts."""
     d = X_BN.rotation().multiply(np.asarray(line.d, float))

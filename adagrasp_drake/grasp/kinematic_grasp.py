@@ -1,14 +1,14 @@
 """Kinematic grasp simulation: where planned fingers touch an object that is not where expected.
 
 This is the paper's kinematic grasp simulation, the model behind the grasp-quality maps
-(:mod:`adagrasp_drake.grasp.maps`). The hand stands still at the planned palm pose ``plan.X_OP`` in the
-*nominal* object frame N; the object stands at its true pose ``X_NO = error.transform()``. Each
-finger moves its contact point on a straight line from ``I_i`` along ``d_i`` (through ``E_i`` and on
-for ``overtravel``) until it meets the true surface, found exactly with
+(:mod:`adagrasp_drake.grasp.maps`). The hand stands still at the planned palm pose ``plan.X_OP``
+in the *nominal* object frame N; the object stands at its true pose ``X_NO = error.transform()``.
+Each finger moves its contact point on a straight line from ``I_i`` along ``d_i`` (through ``E_i``
+and on for ``overtravel``) until it meets the true surface, found exactly with
 :meth:`ObjectModel.ray_intersection` on the line carried into the true frame O. The finger
-translates along the line, so its tip centre at the hit is ``tip_at_contact + (hit - E_i)``; if that
-point is outside the finger's workspace, or the line meets nothing within its travel, the finger
-*misses*. No dynamics: a touching finger does not push the object.
+translates along the line, so its tip centre at the hit is ``tip_at_contact + (hit - E_i)``; if
+that point is outside the finger's workspace, or the line meets nothing within its travel, the
+finger *misses*. No dynamics: a touching finger does not push the object.
 
 With an ``estimate`` of the error (finger compensation) every line is first moved with the
 estimated object, ``E' = T(ê) E``, ``d' = R(ê) d``, ``I' = T(ê) I`` (tip targets likewise). A

@@ -232,5 +232,6 @@ def graph_text(scenario: Scenario = GRAPH_SCENARIO) -> str:
 
 
 def write_graph(path) -> None:
-    """Write :func:`graph_text` to ``path`` (the committed copy is ``diagrams/grasp_diagram.dot``)."""
+    """Write :func:`graph_text` to ``path`` (the committed copy is
+    ``diagrams/grasp_diagram.dot``)."""
     Path(path).write_text(graph_text())

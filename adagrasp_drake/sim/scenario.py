@@ -295,8 +295,8 @@ def _check_types(data, schema, prefix: str, root: str = "the scenario") -> None:
             for i, item in enumerate(value):
                 _check_types(item, get_args(kind)[0], f"{path}[{i}].")
         elif kind in (int, float) and not _is_number(value, kind):
-            raise ValueError(f"{path} must be {'an integer (int)' if kind is int else 'a number (float)'}, "
-                             f"got {type(value).__name__} {value!r}")
+            what = "an integer (int)" if kind is int else "a number (float)"
+            raise ValueError(f"{path} must be {what}, got {type(value).__name__} {value!r}")
         elif kind is bool and not isinstance(value, bool):
             raise ValueError(f"{path} must be true or false (bool), got {type(value).__name__} "
                              f"{value!r}")
