@@ -11,6 +11,7 @@ import copy
 import dataclasses
 import json
 import math
+import pickle
 import re
 from pathlib import Path
 
@@ -776,3 +777,13 @@ def test_load_scenario_range_message_names_file_field_range_and_value(tmp_path):
 def test_load_scenario_missing_file(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
         load_scenario(tmp_path / "nosuch.yaml")
+
+
+def test_a_scenario_and_a_scene_config_pickle_through_their_plain_data():
+    scenario = Scenario(object="cuboid_40x60x200", seed=5)
+    scenario.plant.penetration_allowance = 0.002
+    scenario.simulator.target_realtime_rate = 1.0
+    copy_ = pickle.loads(pickle.dumps(scenario))
+    assert copy_ == scenario and copy_ is not scenario
+    assert copy_.plant.penetration_allowance == 0.002
+    assert pickle.loads(pickle.dumps(scenario.scene_config())) == scenario.scene_config()

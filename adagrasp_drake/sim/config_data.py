@@ -1,9 +1,11 @@
 """Typed configurations as plain data: dataclasses and Drake's config structs (``__fields__``,
 as ``MultibodyPlantConfig`` and ``SimulatorConfig``) as the dicts, lists and numbers that JSON
-stores and ``yaml_load_typed`` reads back, and compared by that data (Drake's structs define no
-equality of their own)."""
+stores and ``yaml_load_typed`` reads back, and compared and pickled by that data (Drake's structs
+define no equality of their own and do not pickle)."""
 
 from dataclasses import fields, is_dataclass
+
+import yaml
 
 
 def config_fields(kind) -> dict | None:
@@ -26,9 +28,19 @@ def plain_data(config):
     return config
 
 
-class EqualByData:
-    """A dataclass mix-in (with ``eq=False``): equal when of one type with the same
-    :func:`plain_data`, which compares the Drake structs it holds field by field."""
+def from_plain_data(kind, data):
+    """The ``kind`` (a dataclass schema) of :func:`plain_data` ``data``, through
+    ``yaml_load_typed`` (no validation beyond its types)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    return yaml_load_typed(schema=kind, data=yaml.safe_dump(data))
+
+
+class ByPlainData:
+    """A dataclass mix-in (with ``eq=False``) for a configuration holding Drake structs: equal
+    when of one type with the same :func:`plain_data` (field by field, where Drake's structs
+    compare by identity), and pickled as that data (Drake's structs do not pickle), so that the
+    configuration travels to another process, a Dask worker say."""
 
     def __eq__(self, other):
         if type(other) is not type(self):
@@ -36,3 +48,6 @@ class EqualByData:
         return plain_data(self) == plain_data(other)
 
     __hash__ = None
+
+    def __reduce__(self):
+        return from_plain_data, (type(self), plain_data(self))

@@ -28,7 +28,7 @@ from adagrasp_drake.robot import hand
 from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
-from adagrasp_drake.sim.config_data import EqualByData, config_fields, plain_data
+from adagrasp_drake.sim.config_data import ByPlainData, config_fields, plain_data
 from adagrasp_drake.systems import finger_controller, tactile
 from adagrasp_drake.sim.scene import LayoutConfig, PoseErrorConfig, SceneConfig, plant_config
 
@@ -127,7 +127,7 @@ class FaultOptions:
 
 
 @dataclass(eq=False)
-class Scenario(EqualByData):
+class Scenario(ByPlainData):
     """One grasp trial (see the module docstring)."""
 
     object: str = "sphere_d72"

@@ -32,7 +32,7 @@ from adagrasp_drake import objects
 from adagrasp_drake.objects import materials
 
 from adagrasp_drake.paths import PACKAGE_NAME, make_parser
-from adagrasp_drake.sim.config_data import EqualByData
+from adagrasp_drake.sim.config_data import ByPlainData
 from adagrasp_drake.objects.pose import PoseError, true_object_pose
 
 ARM_URL = f"package://{PACKAGE_NAME}/arm/arm.sdf"
@@ -111,7 +111,7 @@ class LayoutConfig:
 
 
 @dataclass(eq=False)
-class SceneConfig(EqualByData):
+class SceneConfig(ByPlainData):
     """A scene: the object, its pose error, Drake's plant settings (``plant:``, a
     ``MultibodyPlantConfig``) and where things stand (``layout:``)."""
 
