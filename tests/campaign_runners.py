@@ -46,3 +46,17 @@ def sleep(scenario: dict) -> dict:
     time.sleep(float(os.environ.get(SLEEP_S, "2")))
     return {"object": scenario["object"], "strategy": scenario["strategy"], "success": True,
             "failure_reason": None, "sim_time_s": 0.0}
+
+
+PREFIX_S = "ADAGRASP_TEST_PREFIX_S"
+"""How much of the trial :func:`prefix` simulates, s (default 0.6)."""
+
+
+def prefix(scenario: dict) -> dict:
+    """The JSON result of the first ``$ADAGRASP_TEST_PREFIX_S`` of the real trial (a short
+    simulation, judged as unfinished)."""
+    from adagrasp_drake.sim.scenario import scenario_from_data
+    from adagrasp_drake.sim.trial import simulate_trial
+
+    until = float(os.environ.get(PREFIX_S, "0.6"))
+    return simulate_trial(scenario_from_data(scenario), until=until).result.to_json()

@@ -1,12 +1,14 @@
 """Running a campaign's trials: a local pool or a Dask cluster, results committed as they come.
 
-Every trial runs in a process of its own (:mod:`adagrasp_drake.campaign.worker`), started by
-:func:`execute`, which never raises: a trial that raises is stored as ``error`` with its message,
-one past the wall-clock limit is stopped and stored as ``timeout``, one whose process dies as
-``crashed``. The backends only decide where :func:`execute` runs: ``local`` runs ``workers`` of
-them at once from threads of this process; ``dask`` submits them to an existing Dask distributed
-cluster (``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the
-rows back here; the scheduler runs a trial whose worker died again on another worker, and only
+Trials run in processes apart from this one (:mod:`adagrasp_drake.campaign.worker`), never
+raising here: a trial that raises is stored as ``error`` with its message, one past the
+wall-clock limit is stopped and stored as ``timeout``, one whose process dies as ``crashed``.
+``local`` runs ``workers`` trials at once from threads of this process, each feeding a
+long-lived :class:`TrialProcess` (imports once, a fresh diagram per trial, replaced after a
+crash, a timeout or :data:`TRIALS_PER_PROCESS` trials); ``dask`` submits each trial, run by
+:func:`execute` in a process of its own, to an existing Dask distributed cluster
+(``--scheduler tcp://HOST:PORT``; the workers need this package installed) and takes the rows
+back here; the scheduler runs a trial whose worker died again on another worker, and only
 when it gives up (``KilledWorker``) is the trial stored as ``crashed``. Either way only this
 process writes the store, one transaction per trial, and a trial process dies with the process
 that started it (:mod:`adagrasp_drake.campaign.worker`).
@@ -16,6 +18,8 @@ from __future__ import annotations
 
 import json
 import os
+import queue
+import select
 import subprocess
 import sys
 import tempfile
@@ -82,6 +86,102 @@ def start_trial(task: str, out: Path, log) -> subprocess.Popen:
     except BrokenPipeError:  # it died before reading its task: its exit code will tell
         pass
     return process
+
+
+TRIALS_PER_PROCESS = 25
+"""How many trials a local worker process runs before a fresh one replaces it."""
+
+
+class TrialProcess:
+    """A long-lived trial process (``worker --serve``) that one pool thread feeds trial after
+    trial: Python, Drake and the package are imported once, not per trial, and each trial builds
+    a diagram of its own. A crash or a timeout ends the process (the trial is stored as such) and
+    the next trial starts a fresh one, as does every ``max_trials``-th trial."""
+
+    def __init__(self, max_trials: int = TRIALS_PER_PROCESS):
+        if isinstance(max_trials, bool) or not isinstance(max_trials, int) or max_trials < 1:
+            raise ValueError(f"trials per process must be an integer >= 1, got {max_trials!r}")
+        self.max_trials = max_trials
+        self._process: subprocess.Popen | None = None
+        self._log = None
+        self._ran = 0
+        self._pending = b""
+
+    def execute(self, spec: TrialSpec, config_hash: str, time_limit_s: float,
+                runner: str = DEFAULT_RUNNER) -> TrialRow:
+        """Run ``spec``'s trial here and return its row (never raises for the trial's sake)."""
+        started, clock = utc_now(), time.monotonic()
+        if self._process is None or self._ran >= self.max_trials:
+            self._start()
+        task = json.dumps({"runner": runner, "scenario": plain_data(spec.scenario)})
+        log_start = self._log.seek(0, os.SEEK_END)
+        self._ran += 1
+        try:
+            self._process.stdin.write(task.encode() + b"\n")
+            self._process.stdin.flush()
+        except BrokenPipeError:  # it died before reading the task: the end of its output tells
+            pass
+        line = self._answer_line(time_limit_s)
+        if line is None:
+            self.close()
+            status, result, error = ("timeout", None,
+                                     f"stopped after the {time_limit_s:g} s wall-clock limit")
+        elif not line:
+            code = self.close()
+            status, result, error = "crashed", None, (
+                f"the trial process ended with code {code}: {self._tail(log_start)}")
+        else:
+            answer = json.loads(line)
+            status, result, error = (("done", answer["result"], None) if "result" in answer
+                                     else ("error", None, answer["error"]))
+        return make_row(spec, config_hash, started, time.monotonic() - clock, status, result,
+                        error)
+
+    def _start(self) -> None:
+        self.close()
+        if self._log is not None:
+            self._log.close()
+        self._log = tempfile.TemporaryFile(prefix="adagrasp-trials-")
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "adagrasp_drake.campaign.worker", "--serve"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log)
+        self._ran, self._pending = 0, b""
+
+    def _answer_line(self, time_limit_s: float) -> bytes | None:
+        """The process's next line of output; b"" if it ended first, None past the limit."""
+        deadline = time.monotonic() + time_limit_s
+        fd = self._process.stdout.fileno()
+        while b"\n" not in self._pending:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not select.select([fd], [], [], remaining)[0]:
+                return None
+            chunk = os.read(fd, 1 << 16)
+            if not chunk:
+                return b""
+            self._pending += chunk
+        line, self._pending = self._pending.split(b"\n", 1)
+        return line
+
+    def _tail(self, start: int) -> str:
+        """The last lines the process wrote to stderr since ``start``."""
+        self._log.seek(max(start, self._log.seek(0, os.SEEK_END) - 4096))
+        text = self._log.read().decode(errors="replace")
+        return " ".join(text.strip().splitlines()[-3:])
+
+    def close(self) -> int | None:
+        """End the process (closing its stdin ends it; killed if it does not end in 5 s); its
+        exit code, or None if there was none."""
+        process, self._process = self._process, None
+        if process is None:
+            return None
+        _close(process.stdin)
+        try:
+            code = process.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            code = process.wait()
+        process.stdout.close()
+        return code
 
 
 def _close(stream) -> None:
@@ -195,22 +295,36 @@ def _progress(total: int, initial: int, enabled: bool):
 
 
 class LocalPool:
-    """``workers`` trials at once, each from a thread of this process."""
+    """``workers`` trials at once, each from a thread of this process feeding a
+    :class:`TrialProcess` of its own."""
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, trials_per_process: int = TRIALS_PER_PROCESS):
         self.workers = workers
+        self._processes = [TrialProcess(trials_per_process) for _ in range(workers)]
+        self._free: queue.Queue[TrialProcess] = queue.Queue()
+        for process in self._processes:
+            self._free.put(process)
+
+    def _execute(self, spec: TrialSpec, digest: str, limit: float, runner: str) -> TrialRow:
+        process = self._free.get()
+        try:
+            return process.execute(spec, digest, limit, runner)
+        finally:
+            self._free.put(process)
 
     def rows(self, todo: list[TrialSpec], digest: str, limit: float, runner: str):
         """The rows of the ``todo`` trials, in the order they finish."""
         if not todo:
             return
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
-            futures = [pool.submit(execute, spec, digest, limit, runner) for spec in todo]
+            futures = [pool.submit(self._execute, spec, digest, limit, runner)
+                       for spec in todo]
             for future in as_completed(futures):
                 yield future.result()
 
     def close(self) -> None:
-        pass
+        for process in self._processes:
+            process.close()
 
 
 class DaskCluster:

@@ -1,9 +1,11 @@
-"""One campaign trial in a process of its own: ``python -m adagrasp_drake.campaign.worker OUT``.
+"""Campaign trials in processes of their own: ``python -m adagrasp_drake.campaign.worker OUT``
+runs one, ``... worker --serve`` one after another.
 
-Reads one line of JSON, ``{"runner": "module:function", "scenario": {...}}``, on stdin, calls the
-runner on the scenario and writes ``{"result": ...}`` to the file ``OUT``, or ``{"error": "..."}``
-if it raised. A process per trial keeps a crash or a hang from taking the campaign with it: the
-campaign stops it at its time limit.
+A task is one line of JSON, ``{"runner": "module:function", "scenario": {...}}``, on stdin; the
+runner's result is answered as ``{"result": ...}``, or ``{"error": "..."}`` if it raised: into
+the file ``OUT``, or as one line on stdout under ``--serve``. A trial process keeps a crash or a
+hang from taking the campaign with it: the campaign stops it at its time limit and, under
+``--serve``, starts another for the next trial.
 
 Stdin is the trial's lifeline: the parent keeps its end of the pipe open while the trial runs, and
 a thread here exits the process at once when it reads end-of-file. The kernel closes that end when
@@ -18,6 +20,7 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import queue
 import sys
 import threading
 from pathlib import Path
@@ -56,18 +59,52 @@ def _follow_parent() -> None:
     threading.Thread(target=watch, name="lifeline", daemon=True).start()
 
 
+def answer(task: dict) -> dict:
+    """``{"result": ...}`` of the task's runner on its scenario, or ``{"error": "..."}``."""
+    try:
+        return {"result": resolve(task["runner"])(task["scenario"])}
+    except Exception as error:  # the trial's failure is the campaign's record, not a crash
+        return {"error": f"{type(error).__name__}: {' '.join(str(error).split())}"}
+
+
+def serve() -> int:
+    """Run tasks one after another in this process (``--serve``): one line of JSON on stdin
+    each, answered by one line of JSON on stdout. Python and Drake are imported once; each trial
+    builds its own diagram. End-of-file on stdin ends the process at once, mid-trial too: the
+    parent has closed it or is gone."""
+    answers = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    os.dup2(2, 1)  # what a trial prints goes to stderr, never into the answers
+    sys.stdout = sys.stderr
+    tasks: queue.Queue[bytes] = queue.Queue()
+    busy = threading.Event()
+
+    def read() -> None:
+        for line in sys.stdin.buffer:
+            if not line.endswith(b"\n"):
+                break
+            tasks.put(line)
+        os._exit(PARENT_GONE if busy.is_set() or not tasks.empty() else 0)
+
+    threading.Thread(target=read, name="lifeline", daemon=True).start()
+    while True:
+        task = json.loads(tasks.get())
+        busy.set()
+        reply = answer(task)
+        answers.write(json.dumps(reply) + "\n")
+        answers.flush()
+        busy.clear()
+
+
 def main(argv: list[str] | None = None) -> int:
-    out = (argv if argv is not None else sys.argv[1:])[0]
+    args = argv if argv is not None else sys.argv[1:]
+    if args == ["--serve"]:
+        return serve()
+    out = args[0]
     line = sys.stdin.buffer.readline()
     if not line.endswith(b"\n"):  # the parent died before it had sent the whole task
         os._exit(PARENT_GONE)
     _follow_parent()
-    task = json.loads(line)
-    try:
-        answer = {"result": resolve(task["runner"])(task["scenario"])}
-    except Exception as error:  # the trial's failure is the campaign's record, not a crash
-        answer = {"error": f"{type(error).__name__}: {' '.join(str(error).split())}"}
-    Path(out).write_text(json.dumps(answer))
+    Path(out).write_text(json.dumps(answer(json.loads(line))))
     return 0
 
 
