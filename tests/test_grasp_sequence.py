@@ -573,6 +573,24 @@ def test_grasp_waits_for_every_planned_finger_until_the_timeout():
     assert run.step(start + OPTIONS.grasp_timeout_s + 0.01, s=two).phase is Phase.LIFT
 
 
+def test_grasp_does_not_wait_for_a_finger_that_missed():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    missed = states(thumb=GRASP, index=GRASP, middle=MISSED)
+    assert run.step(start + 0.5 * OPTIONS.grasp_settle_s, s=missed).phase is Phase.GRASP
+    assert run.step(start + OPTIONS.grasp_settle_s + 0.01, s=missed).phase is Phase.LIFT
+
+
+def test_grasp_with_one_finger_grasping_and_the_rest_missed_fails_without_waiting():
+    run = Run("force_coordination")
+    run.to_grasp(2.0)
+    start = run.memory.phase_start
+    m = run.step(start + OPTIONS.grasp_settle_s + 0.01,
+                 s=states(thumb=GRASP, index=MISSED, middle=MISSED))
+    assert m.phase is Phase.FAILED and m.outcome == "no_grasp"
+
+
 def test_grasp_with_fewer_than_two_grasping_at_timeout_fails_with_no_grasp():
     run = Run("force_coordination")
     run.to_grasp(2.0)

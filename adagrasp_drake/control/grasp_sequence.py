@@ -20,7 +20,8 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   object (``arm_compensation``) and pre-grasps again, at most ``max_arm_compensations`` times
   (then the fingers compensate what is left).
 * ``retract``: the fingers go back to the open hand (clear of the object wherever it is).
-* ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s``. Under
+* ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s`` (the
+  phase ends then if every finger grasps or has missed, else at its timeout). Under
   the adaptive strategy a planned finger that ended the last pre-grasp without contact (missed,
   or still approaching at the timeout: a dead sensor, a stuck finger, or an object out of its
   reach) is left out and retracts, if the other fingers' expected contacts still give force
@@ -399,9 +400,11 @@ def _grasp(memory: Memory, m: Measurements, actions, options: SequenceOptions) -
     fingers = _planned(actions, replace(memory, probing=False))
     s = np.asarray(m.state_function, float)
     grasping = sum(1 for i in fingers if s[i] == GRASP)
+    # A finger that went its line and the overtravel without a touch will not grasp now: the
+    # phase need not wait for the timeout on it.
+    settled = all(s[i] in (GRASP, MISSED) for i in fingers)
     elapsed = t - memory.phase_start
-    if elapsed >= options.grasp_settle_s and (grasping == len(fingers)
-                                              or elapsed > options.grasp_timeout_s):
+    if elapsed >= options.grasp_settle_s and (settled or elapsed > options.grasp_timeout_s):
         if grasping < 2:
             return _fail(memory, t, "no_grasp", f"{grasping} finger(s) grasping")
         motion = actions.move(m.arm_q, _raised(memory.X_WP, options.lift_mm / 1000.0),
