@@ -107,6 +107,11 @@ class TrialProcess:
         self._ran = 0
         self._pending = b""
 
+    @property
+    def pid(self) -> int | None:
+        """The running process's id (None before the first trial and after a crash)."""
+        return None if self._process is None else self._process.pid
+
     def execute(self, spec: TrialSpec, config_hash: str, time_limit_s: float,
                 runner: str = DEFAULT_RUNNER) -> TrialRow:
         """Run ``spec``'s trial here and return its row (never raises for the trial's sake)."""
