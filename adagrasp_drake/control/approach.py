@@ -33,10 +33,16 @@ class FingerApproach:
     min_grasp_force: float = 1.0
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            may_be_zero = f.name == "min_grasp_force"
-            if not (isinstance(value, (int, float)) and math.isfinite(value)
-                    and (value >= 0 if may_be_zero else value > 0)):
-                raise ValueError(f"finger approach {f.name} must be a finite number "
-                                 f"{'>= 0' if may_be_zero else '> 0'}, got {value!r}")
+        check_positive(self, "finger approach", may_be_zero=("min_grasp_force",))
+
+
+def check_positive(config, what: str, may_be_zero: tuple[str, ...] = ()) -> None:
+    """Raise ValueError naming the first field of the dataclass ``config`` that is not a finite
+    number > 0 (>= 0 for the fields in ``may_be_zero``); ``what`` names the config."""
+    for f in fields(config):
+        value = getattr(config, f.name)
+        zero = f.name in may_be_zero
+        if not (isinstance(value, (int, float)) and math.isfinite(value)
+                and (value >= 0 if zero else value > 0)):
+            raise ValueError(f"{what} {f.name} must be a finite number {'>= 0' if zero else '> 0'}"
+                             f", got {value!r}")

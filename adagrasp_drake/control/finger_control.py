@@ -49,11 +49,11 @@ it in the workspace) with ``s = 0``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.control.approach import FingerApproach, check_positive
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.finger_kinematics import FINGER, UnreachableError
 
@@ -185,11 +185,7 @@ class ControlGains:
     lost_samples: int = 50
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not math.isfinite(value) or value < 0 or (value == 0 and f.name != "force_kp"):
-                raise ValueError(f"control gain {f.name} must be a finite number > 0 "
-                                 f"(force_kp >= 0), got {value!r}")
+        check_positive(self, "control gain", may_be_zero=("force_kp",))
         if self.off_force >= self.on_force:
             raise ValueError(f"control gain off_force ({self.off_force}) must be below on_force "
                              f"({self.on_force})")
