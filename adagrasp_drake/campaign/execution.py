@@ -44,7 +44,6 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
     """Run ``spec``'s trial in a new process and return its row (never raises)."""
     started, clock = utc_now(), time.monotonic()
     task = json.dumps({"runner": runner, "scenario": plain_data(spec.scenario)})
-    status, result, error = "crashed", None, None
     with tempfile.TemporaryDirectory(prefix="adagrasp-trial-") as folder:
         out = Path(folder) / "answer.json"
         with open(Path(folder) / "stderr.txt", "w+b") as log:
@@ -57,19 +56,12 @@ def execute(spec: TrialSpec, config_hash: str, time_limit_s: float,
                 process.kill()
                 process.wait()
                 _close(process.stdin)
-            log.seek(max(0, log.seek(0, os.SEEK_END) - 4096))
-            stderr = log.read().decode(errors="replace")
-        if code is None:
-            status, error = "timeout", f"stopped after the {time_limit_s:g} s wall-clock limit"
-        elif out.is_file():
-            answer = json.loads(out.read_text())
-            if "result" in answer:
-                status, result = "done", answer["result"]
+            if code is None:
+                status, result, error = _timed_out(time_limit_s)
+            elif out.is_file():
+                status, result, error = _answered(out.read_text())
             else:
-                status, error = "error", answer["error"]
-        else:
-            tail = " ".join(stderr.strip().splitlines()[-3:])
-            error = f"the trial process ended with code {code}: {tail}"
+                status, result, error = _crashed(code, log, 0)
     return make_row(spec, config_hash, started, time.monotonic() - clock, status, result, error)
 
 
@@ -129,16 +121,11 @@ class TrialProcess:
         line = self._answer_line(time_limit_s)
         if line is None:
             self.close()
-            status, result, error = ("timeout", None,
-                                     f"stopped after the {time_limit_s:g} s wall-clock limit")
+            status, result, error = _timed_out(time_limit_s)
         elif not line:
-            code = self.close()
-            status, result, error = "crashed", None, (
-                f"the trial process ended with code {code}: {self._tail(log_start)}")
+            status, result, error = _crashed(self.close(), self._log, log_start)
         else:
-            answer = json.loads(line)
-            status, result, error = (("done", answer["result"], None) if "result" in answer
-                                     else ("error", None, answer["error"]))
+            status, result, error = _answered(line)
         return make_row(spec, config_hash, started, time.monotonic() - clock, status, result,
                         error)
 
@@ -167,12 +154,6 @@ class TrialProcess:
         line, self._pending = self._pending.split(b"\n", 1)
         return line
 
-    def _tail(self, start: int) -> str:
-        """The last lines the process wrote to stderr since ``start``."""
-        self._log.seek(max(start, self._log.seek(0, os.SEEK_END) - 4096))
-        text = self._log.read().decode(errors="replace")
-        return " ".join(text.strip().splitlines()[-3:])
-
     def close(self) -> int | None:
         """End the process (closing its stdin ends it; killed if it does not end in 5 s); its
         exit code, or None if there was none."""
@@ -187,6 +168,25 @@ class TrialProcess:
             code = process.wait()
         process.stdout.close()
         return code
+
+
+def _timed_out(time_limit_s: float) -> tuple[str, None, str]:
+    return "timeout", None, f"stopped after the {time_limit_s:g} s wall-clock limit"
+
+
+def _answered(answer: str | bytes) -> tuple[str, dict | None, str | None]:
+    """(status, result, error) of a trial process's JSON answer."""
+    answer = json.loads(answer)
+    return ("done", answer["result"], None) if "result" in answer else (
+        "error", None, answer["error"])
+
+
+def _crashed(code: int | None, log, start: int) -> tuple[str, None, str]:
+    """(status, result, error) of a trial process that ended without an answer: its exit code
+    and the last lines of its stderr (the binary file ``log``) written since ``start``."""
+    log.seek(max(start, log.seek(0, os.SEEK_END) - 4096))
+    tail = " ".join(log.read().decode(errors="replace").strip().splitlines()[-3:])
+    return "crashed", None, f"the trial process ended with code {code}: {tail}"
 
 
 def _close(stream) -> None:

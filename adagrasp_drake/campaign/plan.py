@@ -30,8 +30,8 @@ import yaml
 from adagrasp_drake import objects
 from adagrasp_drake.grasp.compensation import rule_for
 from adagrasp_drake.objects.pose import MAX_SHIFT
-from adagrasp_drake.sim.config_data import plain_data
-from adagrasp_drake.sim.scenario import STRATEGIES, Scenario, _check_types, upgraded
+from adagrasp_drake.sim.config_data import from_plain_data, plain_data
+from adagrasp_drake.sim.scenario import STRATEGIES, Scenario, _check_types, _first_line, upgraded
 from adagrasp_drake.sim.scene import PoseErrorConfig
 
 PAPER_OBJECTS = (
@@ -153,19 +153,16 @@ def load_campaign(path: str | Path) -> CampaignConfig:
         config = yaml_load_typed(schema=CampaignConfig, data=text) if data else CampaignConfig()
         return config.validate()
     except (RuntimeError, ValueError, TypeError, UnicodeDecodeError, yaml.YAMLError) as error:
-        message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise ValueError(f"campaign file {str(path)!r}: {message}") from None
+        raise ValueError(f"campaign file {str(path)!r}: {_first_line(error)}") from None
 
 
 def config_from_json(text: str) -> CampaignConfig:
     """The :class:`CampaignConfig` a results store recorded (:meth:`CampaignConfig.to_json`; an
     older store's scenario layout is :func:`~adagrasp_drake.sim.scenario.upgraded`)."""
-    from pydrake.common.yaml import yaml_load_typed
-
     data = json.loads(text)
     if isinstance(data.get("scenario"), dict):
         data["scenario"] = upgraded(data["scenario"])
-    return yaml_load_typed(schema=CampaignConfig, data=json.dumps(data))
+    return from_plain_data(CampaignConfig, data)
 
 
 def _check_campaign_types(data) -> None:

@@ -14,7 +14,6 @@ No ``from __future__ import annotations`` here: ``yaml_load_typed`` needs the re
 """
 
 import copy
-import json
 import math
 from dataclasses import dataclass, field, is_dataclass
 from pathlib import Path
@@ -28,7 +27,7 @@ from adagrasp_drake.robot import hand
 from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
-from adagrasp_drake.sim.config_data import ByPlainData, config_fields, plain_data
+from adagrasp_drake.sim.config_data import ByPlainData, config_fields, from_plain_data, plain_data
 from adagrasp_drake.systems import finger_controller, tactile
 from adagrasp_drake.sim.scene import LayoutConfig, PoseErrorConfig, SceneConfig, plant_config
 
@@ -325,9 +324,7 @@ def upgraded(data: dict) -> dict:
 def scenario_from_data(data: dict) -> Scenario:
     """The validated :class:`Scenario` of plain data (:func:`plain_data` of one, as a store or a
     trial task keeps it; an older store's layout is :func:`upgraded`)."""
-    from pydrake.common.yaml import yaml_load_typed
-
-    return yaml_load_typed(schema=Scenario, data=json.dumps(upgraded(data))).validate()
+    return from_plain_data(Scenario, upgraded(data)).validate()
 
 
 def load_scenario(path: str | Path) -> Scenario:
