@@ -16,6 +16,10 @@ Run by hand from the checkout:
   ``N``) and print, per trial and in all, the recorded and the new outcome and wall time; a trial
   whose status, success or failure reason changed is listed, and the exit code is 1.
   ``--one-per-cell``: the 24 trials of index 0 (every object, range and strategy once).
+  ``--set SECTION.FIELD=VALUE``: run the frozen trials with that scenario field changed (a
+  changed default: the frozen scenarios hold every field as it was), say
+  ``--set controller.approach_speed_mm_s=8``; ``--out FILE``: also write the trial list with this
+  run's outcomes there, for ``--compare``.
 * ``python benchmarks/bench_workload.py --compare BEFORE.json AFTER.json``: two recordings (say,
   the code before a change recording in a worktree of its own while this one records beside it,
   on the same machine at the same time) side by side, trial by trial.
@@ -72,6 +76,23 @@ def run(trials: list[dict], workers: int) -> dict[str, dict]:
     return outcomes
 
 
+def with_fields(scenario: dict, settings: list[str]) -> dict:
+    """``scenario`` (plain data) with each ``SECTION.FIELD=VALUE`` of ``settings`` set (the value
+    parsed as a number); raises SystemExit naming a setting that is malformed or names no field."""
+    scenario = json.loads(json.dumps(scenario))
+    for setting in settings:
+        path, _, value = setting.partition("=")
+        section, _, name = path.partition(".")
+        try:
+            number = float(value)
+        except ValueError:
+            raise SystemExit(f"--set {setting}: the value must be a number") from None
+        if not isinstance(scenario.get(section), dict) or name not in scenario[section]:
+            raise SystemExit(f"--set {setting}: no scenario field {path!r}")
+        scenario[section][name] = number
+    return scenario
+
+
 def compare(old: list[dict], new: list[dict]) -> int:
     """Print the outcomes and wall times of two recordings side by side; 1 if an outcome
     differs."""
@@ -107,6 +128,10 @@ def main() -> int:
     parser.add_argument("--first", type=int, default=None)
     parser.add_argument("--one-per-cell", action="store_true",
                         help="only the first trial of each object, range and strategy (24)")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                        help="run the frozen trials with this scenario field changed")
+    parser.add_argument("--out", type=Path, metavar="FILE",
+                        help="also write the trial list with this run's outcomes here")
     parser.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"),
                         help="two recorded copies of workload.json: print them side by side")
     args = parser.parse_args()
@@ -118,11 +143,17 @@ def main() -> int:
     trials = json.loads(WORKLOAD.read_text())
     chosen = [t for t in trials if t["index"] == 0] if args.one_per_cell else trials
     chosen = chosen[:args.first] if args.first else chosen
+    if args.set and args.record:
+        raise SystemExit("--record stores the frozen scenarios' outcomes: not with --set")
+    runs = [dict(t, scenario=with_fields(t["scenario"], args.set)) for t in chosen]
     print(f"{len(chosen)} trials of {WORKLOAD.name}, {args.workers} workers, "
-          f"{os.cpu_count()} cores")
+          f"{os.cpu_count()} cores" + "".join(f", {s}" for s in args.set))
     start = time.perf_counter()
-    outcomes = run(chosen, args.workers)
+    outcomes = run(runs, args.workers)
     wall = time.perf_counter() - start
+    if args.out:
+        written = [dict(t, outcome=outcomes[t["key"]]) for t in runs]
+        write_atomically({args.out: (json.dumps(written, indent=1) + "\n").encode()})
     if args.record:
         for trial in trials:
             if trial["key"] in outcomes:
