@@ -9,34 +9,33 @@ sensor's construction are the package's own.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import Context, DiscreteValues
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues
 
 from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MISSED, MODES,
                                                    ControlGains, FingerCommand)
+from adagrasp_drake.control.finger_control import FingerState as _NewFingerState
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.finger_kinematics import FingerKinematics, UnreachableError
-from adagrasp_drake.systems.tactile import _PER_FINGER, _SLICES, TactileNoise, _Kinds
+from adagrasp_drake.systems.tactile import (_PER_FINGER, _SLICES, TactileNoise, _Kinds,
+                                             _skin_normal)
 
 
 # --- finger_kinematics.FingerKinematics (forward, jacobian, inverse) ---
 class _OldKinematics(FingerKinematics):
-    def _plane(self, q1: float, q2: float) -> tuple[float, float]:
-        p2, p3 = q1 + q2, q1 + 2 * q2
-        u = self.l1 * math.sin(q1) + self.l2 * math.sin(p2) + self.l3 * math.sin(p3)
-        w = self.l1 * math.cos(q1) + self.l2 * math.cos(p2) + self.l3 * math.cos(p3)
-        return u, w
+    """The package's kinematics with the old forward, jacobian and inverse."""
 
     def forward(self, q) -> np.ndarray:
         """Fingertip centre ``p_B`` (m) for joint angles ``q = (a, q1, q2)`` (rad)."""
         a, q1, q2 = _three(q, "q")
         u, w = self._plane(q1, q2)
         return np.array([u, -w * math.sin(a), w * math.cos(a)])
+
     def jacobian(self, q) -> np.ndarray:
         """3x3 ``∂p_B/∂q`` (m/rad), the distal coupling included (middle column = q2 + q3)."""
         a, q1, q2 = _three(q, "q")
@@ -55,10 +54,6 @@ class _OldKinematics(FingerKinematics):
             [-w * c, -dw1 * s, -dw2 * s],
             [-w * s, dw1 * c, dw2 * c],
         ])
-    def _reach(self, q2: float) -> float:
-        """Distance of the fingertip centre from the base origin for middle angle ``q2``."""
-        u, w = self._plane(0.0, q2)
-        return math.hypot(u, w)
 
     def inverse(self, p_B) -> np.ndarray:
         """Joint angles ``(a, q1, q2)`` (rad) that put the fingertip centre at ``p_B`` (m).
@@ -87,30 +82,6 @@ class _OldKinematics(FingerKinematics):
                 )
         return np.clip(q, *_limit_arrays(self))  # only removes the 1e-9 rounding margin
 
-    def _middle_angle_for_reach(self, r: float) -> float:
-        """The middle angle in its range whose reach is ``r``: a quadratic in cos(q2)."""
-        lo, hi = self.middle_limits
-        r_max, r_min = _reach_range(self)
-        if not r_min - 1e-12 <= r <= r_max + 1e-12:
-            raise UnreachableError(
-                f"fingertip target at {r * 1000:.2f} mm from the finger base; reachable "
-                f"distances are [{r_min * 1000:.2f}, {r_max * 1000:.2f}] mm"
-            )
-        l1, l2, l3 = self.l1, self.l2, self.l3
-        # r^2 = l1^2 + l2^2 + l3^2 + 2 (l1 l2 + l2 l3) c + 2 l1 l3 (2 c^2 - 1)
-        qa = 4 * l1 * l3
-        qb = 2 * (l1 * l2 + l2 * l3)
-        qc = l1 * l1 + l2 * l2 + l3 * l3 - 2 * l1 * l3 - r * r
-        c = (-qb + math.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
-        return min(max(math.acos(min(max(c, -1.0), 1.0)), lo), hi)
-
-
-@lru_cache(maxsize=None)
-def _reach_range(kinematics: FingerKinematics) -> tuple[float, float]:
-    """(largest, smallest) distance of the fingertip centre from the base, m."""
-    lo, hi = kinematics.middle_limits
-    return kinematics._reach(lo), kinematics._reach(hi)
-
 
 @lru_cache(maxsize=None)
 def _limit_arrays(kinematics: FingerKinematics) -> tuple[np.ndarray, np.ndarray]:
@@ -132,54 +103,8 @@ FINGER = _OldKinematics()
 
 
 # --- finger_control ---
-@dataclass
-class FingerState:
-    """One finger's controller memory (packed into the LeafSystem's discrete state).
-
-    ``mode`` index into MODES (-1: not started), ``s`` state function, the path (three waypoints,
-    its length and the reference's arc length ``sigma``; with ``joint_leg`` the first leg follows
-    a linear joint motion from ``q0`` to ``q1``), the impedance displacement ``e``/``e_dot``,
-    the force integrator ``xi`` (m), the touch point ``x_touch``, debounce counters, the command's
-    line (for change detection), and the outputs: commanded point ``x_c`` and its velocity,
-    joint targets ``q_c``/``v_c``.
-    """
-
-    mode: float = -1.0
-    s: float = FREE
-    sigma: float = 0.0
-    length: float = 0.0
-    p0: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    p1: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    p2: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    e: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    e_dot: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    xi: float = 0.0
-    x_touch: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    on_count: float = 0.0
-    off_count: float = 0.0
-    joint_leg: float = 0.0
-    q0: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    q1: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    line: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    x_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    xdot_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    q_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    v_c: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    _LAYOUT = (("mode", 1), ("s", 1), ("sigma", 1), ("length", 1), ("p0", 3), ("p1", 3),
-               ("p2", 3), ("e", 3), ("e_dot", 3), ("xi", 1), ("x_touch", 3), ("on_count", 1),
-               ("off_count", 1), ("joint_leg", 1), ("q0", 3), ("q1", 3), ("line", 6),
-               ("x_c", 3), ("xdot_c", 3), ("q_c", 3), ("v_c", 3))
-    SIZE = sum(n for _, n in _LAYOUT)
-
-    @classmethod
-    def offsets(cls) -> dict[str, int]:
-        """Where each field starts in the packed vector."""
-        starts, i = {}, 0
-        for name, n in cls._LAYOUT:
-            starts[name] = i
-            i += n
-        return starts
+class FingerState(_NewFingerState):
+    """The fields of the package's state, with the old packing."""
 
     def pack(self) -> np.ndarray:
         out = np.empty(self.SIZE)
@@ -443,8 +368,8 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
 
 # --- the controller's update (systems/finger_controller.py) ---
 class ControllerUpdate:
-    """The old ``HybridFingerController._update`` and ``finger_states``, mixed into a subclass
-    of the current system."""
+    """The old ``HybridFingerController`` methods that ran every step, mixed into a subclass of
+    the current system."""
 
     def finger_states(self, context: Context) -> list[FingerState]:
         """The five fingers' controller states in ``context`` (this system's)."""
@@ -461,6 +386,15 @@ class ControllerUpdate:
                for i, (f, state) in enumerate(zip(hand.FINGERS, self.finger_states(context)))]
         discrete_state.get_mutable_vector(self._xd).SetFromVector(np.concatenate(new))
 
+    def _calc_s(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector([s.s for s in self.finger_states(context)])
+
+    def _calc_x(self, context: Context, output: BasicVector) -> None:
+        q = self._state_port.Eval(context)[:self._nq]
+        output.SetFromVector(np.concatenate([
+            FINGER.forward(q[self._q_index[i]]) if s.mode < 0 else s.x_c
+            for i, s in enumerate(self.finger_states(context))]))
+
 
 # --- tactile.measure ---
 @dataclass
@@ -475,18 +409,6 @@ class _Touch:
     @classmethod
     def empty(cls) -> _Touch:
         return cls(np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
-
-
-def _skin_normal(R_WF: np.ndarray, p_WF: np.ndarray, spine_F, p_W: np.ndarray) -> np.ndarray:
-    """The fingertip skin's outward normal (world) at the contact point ``p_W``: from the nearest
-    point of the capsule's axis (``spine_F``, two points in F) towards it, as a tactile fingertip
-    of known shape reports it. ``R_WF``, ``p_WF``: the fingertip frame's pose."""
-    a, b = spine_F
-    p = R_WF.T @ (p_W - p_WF)
-    u = b - a
-    t = min(max(float(np.dot(p - a, u) / np.dot(u, u)), 0.0), 1.0)
-    n = p - (a + t * u)
-    return R_WF @ (n / max(math.sqrt(float(n @ n)), 1e-300))
 
 
 def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: _Kinds,

@@ -138,7 +138,7 @@ class FingerCommand:
     def speed_at(self, state: FingerState) -> float:
         """The reference's speed (m/s) at ``state``'s arc length: ``lead_speed`` on the path's
         first leg (to the line's start), ``speed`` on the line."""
-        first = float(np.linalg.norm(state.p1 - state.p0))
+        first = math.dist(state.p1.tolist(), state.p0.tolist())
         return self.lead_speed if state.sigma < first else self.speed
 
     @property
@@ -262,12 +262,10 @@ class FingerState:
         return starts
 
     def pack(self) -> np.ndarray:
-        out = np.empty(self.SIZE)
-        i = 0
-        for name, n in self._LAYOUT:
-            out[i:i + n] = getattr(self, name)
-            i += n
-        return out
+        return np.concatenate(([self.mode, self.s, self.sigma, self.length], self.p0, self.p1,
+                               self.p2, self.e, self.e_dot, [self.xi], self.x_touch,
+                               [self.on_count, self.off_count, self.joint_leg], self.q0, self.q1,
+                               self.line, self.x_c, self.xdot_c, self.q_c, self.v_c))
 
     def copy(self) -> FingerState:
         return FingerState(**{k: v.copy() if isinstance(v, np.ndarray) else v
@@ -275,23 +273,34 @@ class FingerState:
 
     @classmethod
     def unpack(cls, x) -> FingerState:
-        x = np.asarray(x, dtype=float)
-        values, i = {}, 0
-        for name, n in cls._LAYOUT:
-            values[name] = float(x[i]) if n == 1 else x[i:i + n].copy()
-            i += n
-        return cls(**values)
+        """A state from a packed vector; its arrays are views of one fresh copy of ``x``."""
+        x = np.array(x, dtype=float)
+        numbers = x.tolist()
+        return cls(**{name: numbers[i] if n == 1 else x[i:i + n] for name, i, n in _FIELDS})
 
 
-def _det3(J: np.ndarray) -> float:
-    """Determinant of a 3x3 matrix (cheaper than numpy's LU for one small matrix)."""
-    return float(J[0, 0] * (J[1, 1] * J[2, 2] - J[1, 2] * J[2, 1])
-                 - J[0, 1] * (J[1, 0] * J[2, 2] - J[1, 2] * J[2, 0])
-                 + J[0, 2] * (J[1, 0] * J[2, 1] - J[1, 1] * J[2, 0]))
+_FIELDS = tuple((name, FingerState.offsets()[name], n) for name, n in FingerState._LAYOUT)
+"""Each field's name, start and size in the packed vector."""
+
+
+def _det3(J) -> float:
+    """Determinant of a 3x3 matrix given as rows (cheaper than numpy's LU for one matrix)."""
+    (a, b, c), (d, e, f), (g, h, i) = J
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def _solve3(J, det: float, y) -> np.ndarray:
+    """``J^-1 y`` by Cramer's rule, ``J`` as rows of floats with determinant ``det``."""
+    (a, b, c), (d, e, f), (g, h, i) = J
+    u, v, w = y
+    return np.array([u * (e * i - f * h) - b * (v * i - f * w) + c * (v * h - e * w),
+                     a * (v * i - f * w) - u * (d * i - f * g) + c * (d * w - v * g),
+                     a * (e * w - v * h) - b * (d * w - v * g) + u * (d * h - e * g)]) / det
 
 
 _POSITION_GAINS = np.array([g[0] for g in hand.FINGER_GAINS])
 """Position-loop stiffness of the abduction, proximal and middle actuators, N·m/rad."""
+_POSITION_COMPLIANCE = [1.0 / g for g in _POSITION_GAINS.tolist()]
 
 
 def position_compliance(q, strength: float = 1.0) -> np.ndarray:
@@ -303,27 +312,36 @@ def position_compliance(q, strength: float = 1.0) -> np.ndarray:
     return (J / (_POSITION_GAINS * strength)) @ J.T
 
 
-def _path_point(state: FingerState) -> tuple[np.ndarray, np.ndarray]:
-    """Reference point at arc length ``sigma`` on p0 -> p1 -> p2 and the unit tangent there.
+def _compliance_along(q, d: np.ndarray, strength: float) -> float:
+    """``d^T C_q d`` (m/N) of :func:`position_compliance`, on floats."""
+    (r0, r1, r2), (d0, d1, d2) = FINGER.jacobian_rows(q), d.tolist()
+    return sum((d0 * a + d1 * b + d2 * c) ** 2 * k
+               for a, b, c, k in zip(r0, r1, r2, _POSITION_COMPLIANCE)) / strength
+
+
+def _path_point(state: FingerState) -> np.ndarray:
+    """Reference point at arc length ``sigma`` on p0 -> p1 -> p2.
 
     With ``joint_leg`` the first leg is the fingertip's path under a linear joint motion from
     ``q0`` to ``q1`` (parametrised by the straight leg's length), which never leaves the
     workspace as a straight line between two reachable points can."""
-    first = np.linalg.norm(state.p1 - state.p0)
+    p1 = state.p1.tolist()
+    first = math.dist(p1, state.p0.tolist())
     if state.sigma < first and first > 0:
-        u = (state.p1 - state.p0) / first
         if state.joint_leg:
-            return FINGER.forward(state.q0 + (state.sigma / first) * (state.q1 - state.q0)), u
-        return state.p0 + state.sigma * u, u
-    second = np.linalg.norm(state.p2 - state.p1)
-    u = (state.p2 - state.p1) / second if second > 0 else np.zeros(3)
-    return state.p1 + min(state.sigma - first, second) * u, u
+            return FINGER.forward(state.q0 + (state.sigma / first) * (state.q1 - state.q0))
+        return state.p0 + state.sigma * ((state.p1 - state.p0) / first)
+    second = math.dist(state.p2.tolist(), p1)
+    if second > 0:
+        return state.p1 + min(state.sigma - first, second) * ((state.p2 - state.p1) / second)
+    return state.p1.copy()
 
 
 def _set_path(state: FingerState, start, via, end) -> None:
     state.p0, state.p1, state.p2 = (np.array(p, dtype=float) for p in (start, via, end))
     state.joint_leg = 0.0
-    state.length = float(np.linalg.norm(state.p1 - state.p0) + np.linalg.norm(state.p2 - state.p1))
+    p1 = state.p1.tolist()
+    state.length = math.dist(p1, state.p0.tolist()) + math.dist(state.p2.tolist(), p1)
     state.sigma = 0.0
 
 
@@ -381,7 +399,7 @@ def _start_grasp(state: FingerState, cmd: FingerCommand, anchor: np.ndarray, q, 
     skin's extra penetration ``δ(F_g) - δ(F)`` further along d. The commanded point moves there
     from where it is, without a step."""
     state.s = GRASP
-    C_q = float(cmd.d @ position_compliance(q, strength) @ cmd.d)
+    C_q = _compliance_along(q, cmd.d, strength)
     offset = (C_q * cmd.grasp_force + gains.skin_penetration(cmd.grasp_force)
               - gains.skin_penetration(force))
     state.x_touch = np.asarray(anchor, dtype=float) + offset * cmd.d
@@ -391,28 +409,34 @@ def _start_grasp(state: FingerState, cmd: FingerCommand, anchor: np.ndarray, q, 
 
 def _impedance(state: FingerState, x_d: np.ndarray, F_ext: np.ndarray, gains: ControlGains,
                h: float) -> np.ndarray:
-    """Advance ``M ë + B ė + K e = F_ext`` one step (semi-implicit Euler); return ``x_d + e``."""
-    e_ddot = (F_ext - gains.damping * state.e_dot - gains.stiffness * state.e) / gains.mass
-    state.e_dot = state.e_dot + h * e_ddot
-    state.e = state.e + h * state.e_dot
+    """Advance ``M ë + B ė + K e = F_ext`` one step (semi-implicit Euler); return ``x_d + e``.
+
+    On floats, in numpy's order of operations."""
+    K, B, M = gains.stiffness, gains.damping, gains.mass
+    e_dot = [v + h * ((f - B * v - K * e) / M)
+             for f, v, e in zip(F_ext.tolist(), state.e_dot.tolist(), state.e.tolist())]
+    e = [e + h * v for e, v in zip(state.e.tolist(), e_dot)]
+    state.e_dot, state.e = np.array(e_dot), np.array(e)
     return x_d + state.e
 
 
 def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float,
          gains: ControlGains, h: float, *, strength: float = 1.0,
-         impedance_only: bool = False) -> FingerState:
+         impedance_only: bool = False, in_place: bool = False) -> FingerState:
     """One controller period ``h`` (s) of one finger: the new state from the old, the command,
     the measured joint angles ``q_measured`` (rad, 3) and the measured normal force (N).
 
-    Never raises for an unreachable target: the finger holds its last reachable point and ``s``
-    becomes -1.
+    ``in_place`` updates and returns ``state`` itself (for a caller that owns it, such as a
+    freshly unpacked one) instead of a copy. Never raises for an unreachable target: the finger
+    holds its last reachable point and ``s`` becomes -1.
     """
-    state = state.copy()
+    if not in_place:
+        state = state.copy()
     q_measured = np.asarray(q_measured, dtype=float)
     F_n = max(float(normal_force), 0.0)
     first = state.mode < 0
-    line_changed = (np.max(np.abs(state.line[:3] - cmd.E)) > 1e-9
-                    or np.max(np.abs(state.line[3:] - cmd.d)) > 1e-9)
+    line_changed = max(abs(a - b) for a, b in zip(state.line.tolist(),
+                                                  cmd.E.tolist() + cmd.d.tolist())) > 1e-9
     entering = first or MODES.index(cmd.mode) != int(state.mode) or (
         line_changed and cmd.mode in ("reach", "retract", "grasp"))
     if not entering and cmd.mode == "idle" and state.s != CONTACT:
@@ -453,7 +477,7 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
             state.on_count = state.on_count + 1 if F_n >= F_on else 0.0
             if state.on_count == 0:
                 state.sigma = min(state.sigma + cmd.speed_at(state) * h, state.length)
-        x_d, _ = _path_point(state)
+        x_d = _path_point(state)
         x_c = _impedance(state, x_d, -F_n * d, gains, h)
         if not impedance_only and state.on_count >= gains.debounce:
             state.s = CONTACT
@@ -475,7 +499,7 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
             state.e_dot = np.zeros(3)
             x_c = state.x_c
         else:
-            C_d = (float(d @ position_compliance(q_measured, strength) @ d)
+            C_d = (_compliance_along(q_measured, d, strength)
                    + gains.contact_compliance(cmd.contact_force))
             e_f = cmd.contact_force - F_n
             state.xi += C_d * gains.force_ki * e_f * h
@@ -488,7 +512,7 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
         x_c = state.x_touch + state.e
     elif cmd.mode == "retract":
         state.sigma = min(state.sigma + cmd.speed_at(state) * h, state.length)
-        x_c, _ = _path_point(state)
+        x_c = _path_point(state)
     else:  # idle when free, grasped or missed: hold the commanded point
         x_c = state.x_c
 
@@ -505,11 +529,12 @@ def step(state: FingerState, cmd: FingerCommand, q_measured, normal_force: float
     state.x_c = np.asarray(x_c, dtype=float)
     state.xdot_c = (state.x_c - x_prev) / h
     state.q_c = q_c
-    J = FINGER.jacobian(q_c)
-    if abs(_det3(J)) > 1e-9:
-        state.v_c = np.linalg.solve(J, state.xdot_c)
+    J = FINGER.jacobian_rows(q_c)
+    det = _det3(J)
+    if abs(det) > 1e-9:
+        state.v_c = _solve3(J, det, state.xdot_c.tolist())
     else:  # a stretched finger: the least-squares joint velocity
-        state.v_c = np.linalg.lstsq(J, state.xdot_c, rcond=1e-6)[0]
+        state.v_c = np.linalg.lstsq(np.array(J), state.xdot_c, rcond=1e-6)[0]
     return state
 
 

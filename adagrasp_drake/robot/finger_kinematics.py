@@ -80,6 +80,10 @@ class FingerKinematics:
 
     def jacobian(self, q) -> np.ndarray:
         """3x3 ``∂p_B/∂q`` (m/rad), the distal coupling included (middle column = q2 + q3)."""
+        return np.array(self.jacobian_rows(q))
+
+    def jacobian_rows(self, q) -> list[list[float]]:
+        """:meth:`jacobian` as three rows of floats (for the controller's 3x3 arithmetic)."""
         a, q1, q2 = _three(q, "q")
         s1, c1 = math.sin(q1), math.cos(q1)
         s2, c2 = math.sin(q1 + q2), math.cos(q1 + q2)
@@ -91,11 +95,11 @@ class FingerKinematics:
         du2 = l2 * c2 + 2 * l3 * c3
         dw2 = -l2 * s2 - 2 * l3 * s3
         s, c = math.sin(a), math.cos(a)
-        return np.array([
+        return [
             [0.0, du1, du2],
             [-w * c, -dw1 * s, -dw2 * s],
             [-w * s, dw1 * c, dw2 * c],
-        ])
+        ]
 
     def _reach(self, q2: float) -> float:
         """Distance of the fingertip centre from the base origin for middle angle ``q2``."""
@@ -117,7 +121,6 @@ class FingerKinematics:
         q2 = self._middle_angle_for_reach(r)
         u0, w0 = self._plane(0.0, q2)
         q1 = math.remainder(math.atan2(x, w) - math.atan2(u0, w0), 2 * math.pi)
-        q = np.array([a, q1, q2])
         names = ("abduction", "proximal", "middle")
         limits = (self.abduction_limits, self.proximal_limits, self.middle_limits)
         for value, (lo, hi), name in zip((a, q1, q2), limits, names):
@@ -127,7 +130,8 @@ class FingerKinematics:
                     f"joint at {math.degrees(value):.2f} deg, outside [{math.degrees(lo):.1f}, "
                     f"{math.degrees(hi):.1f}] deg"
                 )
-        return np.clip(q, *_limit_arrays(self))  # only removes the 1e-9 rounding margin
+        # Clamped only to remove the 1e-9 rounding margin.
+        return np.array([min(max(value, lo), hi) for value, (lo, hi) in zip((a, q1, q2), limits)])
 
     def _middle_angle_for_reach(self, r: float) -> float:
         """The middle angle in its range whose reach is ``r``: a quadratic in cos(q2)."""
@@ -162,20 +166,18 @@ def _reach_range(kinematics: FingerKinematics) -> tuple[float, float]:
     return kinematics._reach(lo), kinematics._reach(hi)
 
 
-@lru_cache(maxsize=None)
-def _limit_arrays(kinematics: FingerKinematics) -> tuple[np.ndarray, np.ndarray]:
-    return kinematics.lower, kinematics.upper
-
-
-def _three(v, field: str) -> np.ndarray:
+def _three(v, field: str) -> tuple[float, float, float]:
+    """``v`` as three finite Python floats (their arithmetic is cheaper than numpy scalars')."""
     if type(v) is np.ndarray and v.shape == (3,) and v.dtype == float:
-        if not (math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])):
-            raise ValueError(f"{field} must be 3 finite numbers, got {v!r}")
-        return v
+        x, y, z = v.tolist()
+        if math.isfinite(x) and math.isfinite(y) and math.isfinite(z):
+            return x, y, z
+        raise ValueError(f"{field} must be 3 finite numbers, got {v!r}")
     arr = np.asarray(v, dtype=float).reshape(-1)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{field} must be 3 finite numbers, got {v!r}")
-    return arr
+    x, y, z = arr.tolist()
+    return x, y, z
 
 
 FINGER = FingerKinematics()

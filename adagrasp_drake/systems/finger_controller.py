@@ -6,9 +6,10 @@ times that). The control laws and the state function are in
 :class:`~adagrasp_drake.control.finger_control.FingerState` per finger into its discrete state,
 updates it by a periodic event at the controller rate and reads it out.
 
-Cost (measured on the 2-core test machine): about 0.1 ms an update per reaching or pressing
-finger (forward and inverse kinematics and the Jacobian in Python) and 25 µs per idle one, so
-0.2-0.5 ms an update; at the default 2 ms period that is well below the plant's own cost.
+Cost (``benchmarks/bench_controller.py`` on this 2-core machine, under load): an update of the
+five fingers about 0.5 ms when they reach or press (kinematics and the 3x3 solve in Python, on
+floats) and 0.2 ms when they idle, 0.4 times the cost before issue 17; at the default 2 ms period
+that is below the plant's own cost.
 
 Commands are given in each finger's base frame B (``{finger}_base``); the supervisor converts from
 the object frame with ``X_PB = hand.FINGER_BASES[finger]`` and the palm pose.
@@ -60,12 +61,12 @@ class HybridFingerController(LeafSystem):
             hand_model, np.arange(plant.num_positions(), dtype=float)).astype(int)
         position_index = list(position_index)
         actuated = actuated_joint_names(plant, hand_model)
-        self._q_index = []   # per finger: 3 indices into the hand's positions
+        self._q_index = []   # per finger: 3 indices into the hand's positions (an array)
         self._out_index = []  # per finger: 3 indices into the desired state's q part
         for f in hand.FINGERS:
             joints = hand.FingerNames(f).actuated_joints
-            self._q_index.append([position_index.index(
-                plant.GetJointByName(j, hand_model).position_start()) for j in joints])
+            self._q_index.append(np.array([position_index.index(
+                plant.GetJointByName(j, hand_model).position_start()) for j in joints]))
             self._out_index.append([actuated.index(j) for j in joints])
         self._n_actuated = len(actuated)
         # Where each finger's mode, q_c and v_c sit in the packed discrete state (the desired
@@ -75,6 +76,9 @@ class HybridFingerController(LeafSystem):
         self._qc_at = np.concatenate([i * n + offsets["q_c"] + np.arange(3)
                                       for i in range(len(hand.FINGERS))])
         self._vc_at = np.concatenate([i * n + offsets["v_c"] + np.arange(3)
+                                      for i in range(len(hand.FINGERS))])
+        self._s_at = np.array([i * n + offsets["s"] for i in range(len(hand.FINGERS))])
+        self._xc_at = np.concatenate([i * n + offsets["x_c"] + np.arange(3)
                                       for i in range(len(hand.FINGERS))])
         self._q_from = np.concatenate(self._q_index)
         self._q_to = np.concatenate(self._out_index)
@@ -116,7 +120,8 @@ class HybridFingerController(LeafSystem):
         forces = self._force_port.Eval(context)
         command = self._command_port.Eval(context)
         new = [step(state, command[f], q[self._q_index[i]], forces[i], self._gains, self._period,
-                    strength=self._strength[i], impedance_only=self._impedance_only).pack()
+                    strength=self._strength[i], impedance_only=self._impedance_only,
+                    in_place=True).pack()
                for i, (f, state) in enumerate(zip(hand.FINGERS, self.finger_states(context)))]
         discrete_state.get_mutable_vector(self._xd).SetFromVector(np.concatenate(new))
 
@@ -132,13 +137,17 @@ class HybridFingerController(LeafSystem):
         output.SetFromVector(out)
 
     def _calc_s(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector([s.s for s in self.finger_states(context)])
+        output.SetFromVector(context.get_discrete_state(self._xd).get_value()[self._s_at])
 
     def _calc_x(self, context: Context, output: BasicVector) -> None:
-        q = self._state_port.Eval(context)[:self._nq]
-        output.SetFromVector(np.concatenate([
-            FINGER.forward(q[self._q_index[i]]) if s.mode < 0 else s.x_c
-            for i, s in enumerate(self.finger_states(context))]))
+        x = context.get_discrete_state(self._xd).get_value()
+        out = x[self._xc_at]
+        if (x[self._mode_at] < 0).any():
+            q = self._state_port.Eval(context)[:self._nq]
+            for i, index in enumerate(self._q_index):
+                if x[self._mode_at[3 * i]] < 0:
+                    out[3 * i:3 * i + 3] = FINGER.forward(q[index])
+        output.SetFromVector(out)
 
 
 def connect_finger_controller(builder, plant: MultibodyPlant, hand_model, controller,
