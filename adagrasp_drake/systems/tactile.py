@@ -10,6 +10,8 @@ from anything but the object (table, another object) are reported apart, as is t
 receives from hand bodies other than the fingertips (palm, finger links). Measurements are discrete
 state, refreshed every ``period`` seconds, so the outputs are what a sampled sensor would give. A
 dead fingertip sensor (an injected fault) reads zero in every field, whatever its fingertip touches.
+A measurement with one fingertip on the object and one on the table costs about 0.2 ms of Python
+(``benchmarks/bench_controller.py`` on this 2-core machine, under load).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ _PER_FINGER = sum(size for _, size in FINGER_FIELDS)
 _SLICES = {name: slice(start, start + size) for (name, size), start in
            zip(FINGER_FIELDS, np.cumsum([0] + [size for _, size in FINGER_FIELDS]))}
 """Where each field sits in a finger's row of the measurement vector."""
+_AT = {name: int(s.start) for name, s in _SLICES.items()}
 PERIOD = 0.002
 """The sensor's default sample period, s."""
 ON_THRESHOLD = 0.02
@@ -130,11 +133,15 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
     noise; None when ``noise`` is zero (making a generator costs more than a noise-free
     reading)."""
     n_fingers = len(X_WF)
-    R_WF = [X.rotation().matrix() for X in X_WF]
-    p_WF = [X.translation() for X in X_WF]
-    touches = [_Touch.empty() for _ in range(n_fingers)]
-    other = np.zeros(n_fingers)
+    poses = {}  # finger: (R_WF, p_WF), for the fingers touching the object
+    touches = {}  # finger: its _Touch, for the fingers touching the object
+    other = [0.0] * n_fingers
     hand_on_object = 0.0
+
+    def pose(finger):
+        if finger not in poses:
+            poses[finger] = (X_WF[finger].rotation().matrix(), X_WF[finger].translation())
+        return poses[finger]
 
     def classify(body):
         if body in kinds.finger_of_body:
@@ -148,15 +155,15 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
     def record(kind_a, finger_a, kind_b, force_on_a, normal_into_a, point, weight):
         nonlocal hand_on_object
         if kind_a == "tip" and kind_b == "object":
-            t = touches[finger_a]
+            t = touches.setdefault(finger_a, _Touch.empty())
             t.force += force_on_a
             t.vector_area += weight * normal_into_a
             t.weighted_point += weight * point
             t.weight += weight
         elif kind_a == "tip":
-            other[finger_a] += np.linalg.norm(force_on_a)
+            other[finger_a] += math.sqrt(force_on_a @ force_on_a)
         elif kind_a == "hand" and kind_b == "object":
-            hand_on_object += np.linalg.norm(force_on_a)
+            hand_on_object += math.sqrt(force_on_a @ force_on_a)
 
     hydro_pairs = set()
     for i in range(contact_results.num_hydroelastic_contacts()):
@@ -174,8 +181,7 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
         centroid = np.asarray(surface.centroid())
         if {kind_m, kind_n} == {"tip", "object"}:
             finger = finger_m if kind_m == "tip" else finger_n
-            into_object = _skin_normal(R_WF[finger], p_WF[finger], kinds.spine_F[finger],
-                                       centroid)
+            into_object = _skin_normal(*pose(finger), kinds.spine_F[finger], centroid)
             n_into_M = -into_object if kind_m == "tip" else into_object
         record(kind_m, finger_m, kind_n, F_M, n_into_M, centroid, area)
         record(kind_n, finger_n, kind_m, -F_M, -n_into_M, centroid, area)
@@ -195,32 +201,33 @@ def measure(contact_results: ContactResults, X_WF: list[RigidTransform], kinds: 
         record(kind_b, finger_b, kind_a, F_B, -n_BA, point, 1.0)
 
     out = np.zeros(n_fingers * _PER_FINGER + 1)
-    for i, touch in enumerate(touches):
-        row = out[i * _PER_FINGER:(i + 1) * _PER_FINGER]
+    for i in range(n_fingers):
+        row = i * _PER_FINGER
         noisy_other = other[i] + (rng.normal(0.0, noise.force_sigma) if noise.force_sigma else 0.0)
-        row[_SLICES["other_force"]] = max(noisy_other, 0.0)
-        if touch.weight == 0.0:
+        out[row + _AT["other_force"]] = max(noisy_other, 0.0)
+        touch = touches.get(i)
+        if touch is None or touch.weight == 0.0:
             continue
-        R_FW = R_WF[i].T
-        n_W = touch.vector_area / np.linalg.norm(touch.vector_area)
+        R_WF, p_WF = pose(i)
+        R_FW = R_WF.T
+        n_W = touch.vector_area / math.sqrt(touch.vector_area @ touch.vector_area)
         n_F = R_FW @ n_W
-        p_F = R_FW @ (touch.weighted_point / touch.weight - p_WF[i])
+        p_F = R_FW @ (touch.weighted_point / touch.weight - p_WF)
         if noise.location_sigma:
             step = rng.normal(0.0, noise.location_sigma, 3)
             p_F = p_F + step - np.dot(step, n_F) * n_F  # a skin errs along itself
         f_F = R_FW @ touch.force
         normal_force = float(np.dot(touch.force, n_W))
-        total_force = float(np.linalg.norm(touch.force))
+        total_force = math.sqrt(touch.force @ touch.force)
         if noise.force_sigma:
             f_F = f_F + rng.normal(0.0, noise.force_sigma, 3)
             normal_force += rng.normal(0.0, noise.force_sigma)
             total_force = max(total_force + rng.normal(0.0, noise.force_sigma), 0.0)
-        row[_SLICES["in_contact"]] = 1.0 if normal_force >= on_threshold else 0.0
-        row[_SLICES["p_FC"]] = p_F
-        row[_SLICES["n_F"]] = n_F
-        row[_SLICES["f_F"]] = f_F
-        row[_SLICES["normal_force"]] = normal_force
-        row[_SLICES["total_force"]] = total_force
+        out[row + _AT["in_contact"]] = 1.0 if normal_force >= on_threshold else 0.0
+        for name, value in (("p_FC", p_F), ("n_F", n_F), ("f_F", f_F)):
+            out[row + _AT[name]:row + _AT[name] + 3] = value
+        out[row + _AT["normal_force"]] = normal_force
+        out[row + _AT["total_force"]] = total_force
     out[-1] = hand_on_object
     return out
 
