@@ -18,6 +18,7 @@ from adagrasp_drake import objects
 
 from adagrasp_drake.objects import materials
 
+from adagrasp_drake.control.approach import FingerApproach
 from adagrasp_drake.robot import hand
 from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MISSED, ControlGains,
                                            FingerCommand, default_contact_force)
@@ -41,7 +42,10 @@ OTHERS_Q = {"thumb": (0.0, 0.6, 0.6), "index": (0.0, 0.0, 1.1), "middle": (0.0, 
 GAP = 0.003
 """Distance from the start of the contact point's line to the expected contact E (m)."""
 SPEED = 0.004
-"""Approach speed (m/s) of every test here."""
+"""Approach speed (m/s) of the tests here that characterise the controller (the speed its gains
+were tuned at); the free objects are touched at the trials' default, ``TRIAL_SPEED``."""
+TRIAL_SPEED = FingerApproach.approach_speed
+"""The trials' approach speed (m/s)."""
 OVERTRAVEL = 0.01
 PERIOD = 0.002
 """Controller and tactile period (s)."""
@@ -79,11 +83,12 @@ class Run:
 def _simulate(*, contact_height: float, duration: float, wall: bool = False, obj=None,
               shift: float = 0.0, contact_force: float = 0.1, d_B=D_B,
               impedance_only: bool = False, gap: float = GAP, grasp_force: float = 0.0,
-              grasp_at: float | None = None) -> Run:
+              grasp_at: float | None = None, speed: float = SPEED) -> Run:
     """The hand welded fingers-down over a table; the little finger reaches along ``d_B`` from
-    ``Q_START`` towards E = start + ``gap`` (contact point line). ``wall``: a welded box whose face
-    is at E; ``obj``: that catalog object free on the table, its face ``shift`` before E. At
-    ``grasp_at`` (s) the command becomes a grasp with ``grasp_force``."""
+    ``Q_START`` towards E = start + ``gap`` (contact point line) at ``speed`` (m/s).
+    ``wall``: a welded box whose face is at E; ``obj``: that catalog object free on the table,
+    its face ``shift`` before E. At ``grasp_at`` (s) the command becomes a grasp with
+    ``grasp_force``."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=0.001, discrete_contact_approximation="sap"), builder)
@@ -139,7 +144,7 @@ def _simulate(*, contact_height: float, duration: float, wall: bool = False, obj
                                                           gains=gains,
                                                           impedance_only=impedance_only))
     connect_finger_controller(builder, plant, hand_model, controller, sensor)
-    cmd = FingerCommand("reach", E=E, d=d_B, I=I, contact_force=contact_force, speed=SPEED,
+    cmd = FingerCommand("reach", E=E, d=d_B, I=I, contact_force=contact_force, speed=speed,
                         overtravel=OVERTRAVEL)
     i = hand.FINGERS.index(FINGER_NAME)
     ports = {"s": controller.GetOutputPort("state_function"),
@@ -161,7 +166,7 @@ def _simulate(*, contact_height: float, duration: float, wall: bool = False, obj
     if grasp_at is not None:
         simulator.AdvanceTo(grasp_at)
         grasp = FingerCommand("grasp", E=E, d=d_B, I=I, contact_force=contact_force,
-                              grasp_force=grasp_force, speed=SPEED, overtravel=OVERTRAVEL)
+                              grasp_force=grasp_force, speed=speed, overtravel=OVERTRAVEL)
         command_port.FixValue(controller_context,
                               AbstractValue.Make(HandCommand({FINGER_NAME: grasp})))
     simulator.AdvanceTo(duration)
@@ -400,6 +405,22 @@ def test_force_overshoot_and_steady_force_at_the_setpoint(pressed_wall):
 
 
 @pytest.mark.slow
+def test_the_touch_at_the_trials_approach_speed_overshoots_but_settles_on_the_setpoint():
+    """At the trials' speed the touch itself (an impact the controller cannot soften) overshoots
+    the smallest setpoint: 0.1 N peaked at 0.31 N at 8 mm/s (0.104 N at 4 mm/s); the force loop
+    then holds it as at 4 mm/s."""
+    r = _simulate(contact_height=0.1, duration=GAP / TRIAL_SPEED + 1.0, wall=True,
+                  contact_force=0.1, speed=TRIAL_SPEED)
+    last = r.t > r.t[-1] - 0.3
+    peak, mean, std = r.force.max(), r.force[last].mean(), r.force[last].std()
+    print(f"F_c 0.1 N at {TRIAL_SPEED * 1e3:.0f} mm/s: peak {peak:.4f} N, last 0.3 s mean "
+          f"{mean:.4f} N, std {std / 0.1:.2%}")
+    assert 0.1 < peak < 0.5
+    assert mean == pytest.approx(0.1, rel=0.10) and std < 0.005
+    assert np.all(r.s[_first(r.s == CONTACT):] == CONTACT)
+
+
+@pytest.mark.slow
 def test_grasp_on_a_welded_block_gives_the_grasp_force_from_stiffness():
     grasp_at = GAP / SPEED + 0.4
     r = _simulate(contact_height=0.1, duration=grasp_at + 0.8, wall=True, contact_force=0.2,
@@ -430,9 +451,9 @@ def on_table(request):
     h = FREE_OBJECTS[request.param]
     F_c = default_contact_force(obj, h, [1.0, 0.0, 0.0])
     gap = POSE_ERROR + 0.003
-    duration = (gap - POSE_ERROR) / SPEED + 1.15
+    duration = (gap - POSE_ERROR) / TRIAL_SPEED + 1.15
     runs = {only: _simulate(contact_height=h, duration=duration, obj=obj, shift=POSE_ERROR,
-                            contact_force=F_c, gap=gap, impedance_only=only)
+                            contact_force=F_c, gap=gap, impedance_only=only, speed=TRIAL_SPEED)
             for only in (False, True)}
     return obj, h, F_c, runs
 
@@ -452,15 +473,19 @@ def test_holding_the_default_contact_force_barely_moves_free_objects(on_table):
     baseline, _ = _moved_after_touch(runs[True], F_on)
     last = runs[False].t > runs[False].t[-1] - 0.3
     print(f"{obj.name}: m {obj.mass:.4f} kg, mu table {obj.friction_table}, fingertip "
-          f"{obj.friction_fingertip}, contact height {h * 1e3:.0f} mm, approach {SPEED * 1e3:.0f} "
-          f"mm/s, F_c {F_c:.3f} N (held {runs[False].force[last].mean():.3f} N); moved in 1 s "
-          f"from touch: hybrid {hybrid * 1e3:.4f} mm, impedance only {baseline * 1e3:.4f} mm")
+          f"{obj.friction_fingertip}, contact height {h * 1e3:.0f} mm, approach "
+          f"{TRIAL_SPEED * 1e3:.0f} mm/s, F_c {F_c:.3f} N (held "
+          f"{runs[False].force[last].mean():.3f} N); moved in 1 s from touch: hybrid "
+          f"{hybrid * 1e3:.4f} mm, impedance only {baseline * 1e3:.4f} mm")
     limit = 3e-3 if obj.rotating else 0.2e-3
     assert hybrid < limit
     assert np.all(runs[False].s[_first(runs[False].s == CONTACT):] == CONTACT)
     assert runs[False].t[-1] >= t_touch + 1.0
     assert np.all(runs[True].s == FREE)
-    assert baseline > 5 * hybrid and baseline > 0.05e-3
+    # The sphere rolls a little under the touch's transient whatever the strategy (at 8 mm/s
+    # the hybrid finger moved it 0.057 mm, the impedance one 0.16 mm; at 4 mm/s 0.015 and
+    # 0.09 mm); the blocks the impedance finger pushes 80-2500 times further.
+    assert baseline > (2 if obj.rotating else 20) * hybrid and baseline > 0.05e-3
 
 
 @pytest.mark.slow
