@@ -133,27 +133,66 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _cmd_plans(args: argparse.Namespace) -> int:
     from adagrasp_drake.files import write_atomically
-    from adagrasp_drake.grasp.planning import load_plans, plan_grasp, plans_yaml
+    from adagrasp_drake.grasp.planning import load_plans, plans_yaml
 
+    models = [objects.get(name) for name in args.objects or ()] or list(objects.catalog())
+    if args.check:
+        return _check_plans(models)
     out = Path(args.out)
     _check_writable("--out", out)
-    models = [objects.get(name) for name in args.objects or ()] or list(objects.catalog())
     plans = load_plans(out) if args.objects else {}  # --objects replaces only theirs
     failures = []
-    for obj in models:
-        start = time.perf_counter()
-        try:
-            plans[obj.name] = plan_grasp(obj)
-        except ValueError as error:
-            failures.append(f"{obj.name}: {error}")
-        print(f"  {obj.name:<24} {time.perf_counter() - start:5.1f} s", file=sys.stderr,
-              flush=True)
+    for obj, plan, refusal in _plan_each(models):
+        if refusal is None:
+            plans[obj.name] = plan
+        else:
+            failures.append(f"{obj.name}: {refusal}")
     if failures:
         raise UsageError("no plan for " + "; ".join(failures) + f"; {out} not written")
     write_atomically({out: plans_yaml(list(plans.values()), f"adagrasp plans --out {out}")
                       .encode()})
     print(f"wrote {out}: {len(plans)} planned grasps")
     return 0
+
+
+def _check_plans(models: list) -> int:
+    """0 if the planner computes each shipped plan of ``models`` again (every number within
+    ``PLAN_TOLERANCE``), else 1, naming on stderr the objects whose plan differs and how."""
+    from adagrasp_drake.grasp.planning import (
+        PLAN_TOLERANCE,
+        PLANS_COMMAND,
+        plan_difference,
+        shipped_plans,
+    )
+
+    shipped, differ = shipped_plans(), []
+    for obj, plan, refusal in _plan_each(models):
+        old = shipped.get(obj.name)
+        why = refusal or ("no shipped plan" if old is None else plan_difference(old, plan))
+        if why:
+            differ.append(f"{obj.name}: {why}")
+    if differ:
+        print(f"adagrasp: {len(differ)} of {len(models)} shipped plans are not the planner's: "
+              + "; ".join(differ) + f"; regenerate them with {PLANS_COMMAND}", file=sys.stderr)
+        return 1
+    print(f"{len(models)} shipped plans are the planner's (within {PLAN_TOLERANCE:g})")
+    return 0
+
+
+def _plan_each(models: list):
+    """(object, its plan or None, the planner's refusal or None) for each of ``models`` in turn,
+    the time each took printed on stderr (planning an object takes 1-25 s)."""
+    from adagrasp_drake.grasp.planning import plan_grasp
+
+    for obj in models:
+        start = time.perf_counter()
+        try:
+            plan, refusal = plan_grasp(obj), None
+        except ValueError as error:
+            plan, refusal = None, str(error)
+        print(f"  {obj.name:<24} {time.perf_counter() - start:5.1f} s", file=sys.stderr,
+              flush=True)
+        yield obj, plan, refusal
 
 
 def _finite(name: str, value: float, low: float, high: float, unit: str) -> float:
@@ -492,11 +531,16 @@ def _parser() -> argparse.ArgumentParser:
     planned.set_defaults(run=_cmd_plan)
 
     plans = commands.add_parser(
-        "plans", help="plan the catalog's grasps and write them (diagrams/planned_grasps.yaml)")
-    plans.add_argument("--out", required=True, help="YAML file to write, e.g. "
-                       "diagrams/planned_grasps.yaml")
+        "plans", help="plan the catalog's grasps and write them (diagrams/planned_grasps.yaml), "
+        "or check that the shipped ones are the planner's")
+    target = plans.add_mutually_exclusive_group(required=True)
+    target.add_argument("--out", help="YAML file to write, e.g. diagrams/planned_grasps.yaml")
+    target.add_argument("--check", action="store_true",
+                        help="plan again and compare with the shipped plans: exit 1 naming the "
+                        "objects whose plan differs, 0 if none does")
     plans.add_argument("--objects", nargs="+",
-                       help="plan only these again, keeping the file's others (default: all)")
+                       help="plan only these again, keeping the file's others (with --check: "
+                       "check only these; default: all)")
     plans.set_defaults(run=_cmd_plans)
 
     quality = commands.add_parser(

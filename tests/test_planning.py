@@ -1,5 +1,7 @@
 """Planned grasps: force closure at zero error, consistent geometry, deterministic, shipped."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -8,9 +10,11 @@ from adagrasp_drake import cli, objects
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.finger_kinematics import FINGER
 from adagrasp_drake.paths import diagrams_dir
+from adagrasp_drake.grasp import planning
 from adagrasp_drake.grasp.planning import (
     PLANS_FILE,
     load_plans,
+    plan_difference,
     plan_from_data,
     plan_grasp,
     plan_to_data,
@@ -21,26 +25,27 @@ from adagrasp_drake.grasp.planning import (
 NAMES = [o.name for o in objects.catalog()]
 
 
-def _assert_same_plan(a, b, atol=1e-9):
-    """The same fingers and approach, and every number within ``atol`` (m, rad, N): another
-    CPU's rounding moves a plan computed again by far less."""
-    data_a, data_b = plan_to_data(a), plan_to_data(b)
-    assert [f["finger"] for f in data_a["fingers"]] == [f["finger"] for f in data_b["fingers"]]
-    assert data_a["approach"] == data_b["approach"] and data_a["object"] == data_b["object"]
-    np.testing.assert_allclose(data_a["X_OP"], data_b["X_OP"], rtol=0, atol=atol)
-    assert data_a["dq"] == pytest.approx(data_b["dq"], abs=atol)
-    for fa, fb in zip(data_a["fingers"], data_b["fingers"]):
-        for key in ("E", "d", "I", "q_contact", "tip_at_contact"):
-            np.testing.assert_allclose(fa[key], fb[key], rtol=0, atol=atol, err_msg=key)
-        assert fa["force"] == pytest.approx(fb["force"], abs=atol)
+def _shape_family(obj) -> str:
+    """The object's shape, a cone (a frustum with no top) counted apart from the frustums."""
+    return "cone" if getattr(obj, "top_radius", None) == 0.0 else obj.shape
 
 
-@pytest.mark.slow
+def _first_of_each_shape_family() -> list[str]:
+    """The first catalog object of each shape family: planning one takes 4-25 s, so the suite
+    plans these again and ``adagrasp plans --check`` (run by CI after the tests) all of them."""
+    firsts = {}
+    for obj in objects.catalog():
+        firsts.setdefault(_shape_family(obj), obj.name)
+    return list(firsts.values())
+
+
+FAMILY_FIRSTS = _first_of_each_shape_family()
+
+
 @pytest.mark.parametrize("name", NAMES)
-def test_every_catalog_object_has_a_force_closure_plan_with_consistent_geometry(name):
+def test_every_shipped_plan_is_a_force_closure_grasp_with_consistent_geometry(name):
     obj = objects.get(name)
-    plan = planned_grasp(name)
-    _assert_same_plan(plan, plan_grasp(obj))  # the shipped plan is the planner's
+    plan = shipped_plans()[name]
     assert plan.dq < 0.0
     assert plan.finger_names[0] == "thumb" and len(plan.fingers) >= 3
     for finger in plan.fingers:
@@ -60,6 +65,18 @@ def test_every_catalog_object_has_a_force_closure_plan_with_consistent_geometry(
         start = X_OB.inverse().multiply(finger.tip_at_contact + (finger.I - finger.E))
         assert FINGER.is_reachable(start)
         assert 0.0 < finger.force <= 10.0
+
+
+def test_the_first_object_in_the_catalog_of_each_of_the_six_shape_families_is_replanned():
+    families = [_shape_family(objects.get(name)) for name in FAMILY_FIRSTS]
+    assert sorted(families) == ["cone", "cuboid", "cylinder", "frustum", "prism", "sphere"]
+    assert FAMILY_FIRSTS[:2] == ["sphere_d40", "cylinder_d30_h100"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", FAMILY_FIRSTS)
+def test_the_shipped_plan_is_the_planners_for_the_first_object_of_each_shape_family(name):
+    assert plan_difference(shipped_plans()[name], plan_grasp(objects.get(name))) is None
 
 
 def test_sphere_contacts_push_through_its_centre():
@@ -146,7 +163,37 @@ def test_every_catalog_object_ships_its_plan_and_it_reads_back_exactly():
 
 
 def test_a_shipped_plan_is_what_the_planner_computes_now():
-    _assert_same_plan(shipped_plans()["sphere_d72"], plan_grasp(objects.get("sphere_d72")))
+    shipped = shipped_plans()["sphere_d72"]
+    assert plan_difference(shipped, plan_grasp(objects.get("sphere_d72"))) is None
+
+
+def test_plans_differ_only_beyond_the_tolerance_and_the_difference_names_the_field():
+    plan = shipped_plans()["sphere_d72"]
+    index = next(i for i, f in enumerate(plan.fingers) if f.finger == "index")
+
+    def moved(dx):
+        fingers = list(plan.fingers)
+        fingers[index] = replace(fingers[index], E=fingers[index].E + [dx, 0.0, 0.0])
+        return replace(plan, fingers=tuple(fingers))
+
+    assert plan_difference(plan, moved(1e-12)) is None
+    assert plan_difference(plan, moved(2e-5)) == "index E differs by 2e-05 (tolerance 1e-09)"
+    assert plan_difference(plan, replace(plan, dq=float("nan"))).startswith("dq differs")
+    assert plan_difference(plan, replace(plan, approach="side")) == "approach 'top' != 'side'"
+    other = shipped_plans()["sphere_d80"]
+    assert plan_difference(plan, other) == "object 'sphere_d72' != 'sphere_d80'"
+
+
+def test_plans_check_passes_the_planners_plan_and_names_an_object_whose_plan_moved(
+        monkeypatch, capsys):
+    assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 0
+    assert "1 shipped plans are the planner's (within 1e-09)" in capsys.readouterr().out
+    real = planning.plan_grasp
+    monkeypatch.setattr(planning, "plan_grasp", lambda obj: replace(real(obj), dq=-1.0))
+    assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 1
+    error = capsys.readouterr().err
+    assert "1 of 1 shipped plans are not the planner's: sphere_d40: dq differs by" in error
+    assert "adagrasp plans --out diagrams/planned_grasps.yaml" in error
 
 
 def test_an_object_outside_the_catalog_is_planned_on_the_fly():
@@ -174,5 +221,5 @@ def test_plans_command_replans_the_named_objects_and_keeps_the_others(tmp_path, 
     assert "30 planned grasps" in capsys.readouterr().out
     written = load_plans(out)
     assert sorted(written) == sorted(NAMES)
-    _assert_same_plan(written["sphere_d40"], shipped_plans()["sphere_d40"])
+    assert plan_difference(written["sphere_d40"], shipped_plans()["sphere_d40"]) is None
     assert cli.main(["plans", "--out", str(tmp_path), "--objects", "sphere_d40"]) == 2
