@@ -172,10 +172,11 @@ def _check_plans(models: list) -> int:
         if why:
             differ.append(f"{obj.name}: {why}")
     if differ:
-        print(f"adagrasp: {len(differ)} of {len(models)} shipped plans are not the planner's: "
+        print(f"adagrasp: {len(differ)} of {len(models)} shipped plans differ from the planner's: "
               + "; ".join(differ) + f"; regenerate them with {PLANS_COMMAND}", file=sys.stderr)
         return 1
-    print(f"{len(models)} shipped plans are the planner's (within {PLAN_TOLERANCE:g})")
+    print(f"{len(models)} planned again: each shipped plan is the planner's (every number "
+          f"within {PLAN_TOLERANCE:g})")
     return 0
 
 

@@ -187,12 +187,12 @@ def test_plans_differ_only_beyond_the_tolerance_and_the_difference_names_the_fie
 def test_plans_check_passes_the_planners_plan_and_names_an_object_whose_plan_moved(
         monkeypatch, capsys):
     assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 0
-    assert "1 shipped plans are the planner's (within 1e-09)" in capsys.readouterr().out
+    assert "1 planned again: each shipped plan is the planner's" in capsys.readouterr().out
     real = planning.plan_grasp
     monkeypatch.setattr(planning, "plan_grasp", lambda obj: replace(real(obj), dq=-1.0))
     assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 1
     error = capsys.readouterr().err
-    assert "1 of 1 shipped plans are not the planner's: sphere_d40: dq differs by" in error
+    assert "1 of 1 shipped plans differ from the planner's: sphere_d40: dq differs by" in error
     assert "adagrasp plans --out diagrams/planned_grasps.yaml" in error
 
 
