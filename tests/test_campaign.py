@@ -2,8 +2,10 @@
 report, and refusing bad configurations.
 
 The real trials run once per module on a tiny campaign (two objects, one small range, one trial
-per cell, both default strategies, a short hold and shake): ``uninterrupted`` is the reference
-that the resumed run and the Dask backend must reproduce, timings aside.
+per cell, both default strategies, a short hold and shake): ``uninterrupted`` is the store that
+the manifest, replay and report tests read. ``short_uninterrupted`` is the same campaign with
+trials that give up early in the pre-grasp (:data:`campaigns.SHORT`): the reference that the
+resumed run and the Dask backend must reproduce, timings aside.
 """
 
 import json
@@ -33,6 +35,7 @@ from adagrasp_drake.campaign.execution import execute, run_campaign
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.campaign.report import csv_text, markdown, summarize, write_report
 from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch
+from campaigns import SHORT
 from campaigns import write_campaign as _write
 
 TESTS = Path(__file__).resolve().parent
@@ -184,7 +187,7 @@ def test_a_store_refuses_another_campaign_and_files_that_are_no_store(tmp_path):
 def test_a_raising_trial_is_stored_as_error_and_the_others_still_run(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH",
                        os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
-    config = load_campaign(_write(tmp_path))
+    config = load_campaign(_write(tmp_path, SHORT))
     config = replace(config, strategies=["force_coordination"])
     store = tmp_path / "s.sqlite"
     run = run_campaign(config, store, workers=2, progress=False,
@@ -224,6 +227,15 @@ def uninterrupted(tmp_path_factory):
     return store
 
 
+@pytest.fixture(scope="module")
+def short_uninterrupted(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("short")
+    store = folder / "tiny.sqlite"
+    run = run_campaign(load_campaign(_write(folder, SHORT)), store, workers=2, progress=False)
+    assert (run.ran, run.unfinished) == (4, 0)
+    return store
+
+
 @pytest.mark.slow
 def test_the_campaign_stores_every_planned_trial_once(uninterrupted):
     planned = {s.key for s in plan_trials(load_campaign(_write(uninterrupted.parent)))}
@@ -237,8 +249,9 @@ def test_the_campaign_stores_every_planned_trial_once(uninterrupted):
 
 
 @pytest.mark.slow
-def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupted, tmp_path):
-    config = _write(tmp_path)
+def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(short_uninterrupted,
+                                                                    tmp_path):
+    config = _write(tmp_path, SHORT)
     store = tmp_path / "tiny.sqlite"
     command = [sys.executable, "-m", "adagrasp_drake.cli", "campaign", str(config), "--store",
                str(store), "--workers", "1", "--no-progress"]
@@ -267,7 +280,7 @@ def test_a_campaign_killed_with_sigkill_resumes_to_the_same_results(uninterrupte
     assert f"{len(before)} already stored, {4 - len(before)} run now" in again.stdout
     # exact: a trial is a deterministic function of its seeded scenario, and both stores were
     # computed by the same code on this machine (timings left out)
-    assert _results(store) == _results(uninterrupted)
+    assert _results(store) == _results(short_uninterrupted)
     with ResultsStore(store) as s:
         assert all(started[r.key] == r.started_at for r in s.rows() if r.key in started)
 
@@ -294,16 +307,16 @@ def _count(store: Path) -> int:
 
 
 @pytest.mark.slow
-def test_the_dask_backend_gives_the_rows_of_the_local_one(uninterrupted, tmp_path):
+def test_the_dask_backend_gives_the_rows_of_the_local_one(short_uninterrupted, tmp_path):
     from dask.distributed import LocalCluster
 
     store = tmp_path / "dask.sqlite"
     with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                       dashboard_address=None, processes=True) as cluster:
-        run = run_campaign(load_campaign(_write(tmp_path)), store, backend="dask",
+        run = run_campaign(load_campaign(_write(tmp_path, SHORT)), store, backend="dask",
                            scheduler=cluster.scheduler_address, progress=False)
     assert (run.planned, run.ran) == (4, 4)
-    assert _results(store) == _results(uninterrupted)  # exact: as in the resume test above
+    assert _results(store) == _results(short_uninterrupted)  # exact: as in the resume test
 
 
 @pytest.mark.slow
