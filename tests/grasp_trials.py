@@ -3,7 +3,7 @@
 from adagrasp_drake.sim import golden
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.sim.scenario import load_scenario
-from adagrasp_drake.sim.trial import run_trial, simulate_trial
+from adagrasp_drake.sim.trial import simulate_trial
 
 EXPERIMENTS = ("sphere_finger", "sphere_arm", "cylinder", "block")
 """``diagrams/grasp_{name}.yaml``."""
@@ -12,17 +12,16 @@ BASELINE = {"sphere_finger": "force_coordination", "sphere_arm": "force_coordina
 """The baseline the paper compares each experiment with."""
 
 
-def trial_json(name: str, strategy: str, *, tactile=None, **pose_error) -> dict:
-    """The JSON result of ``diagrams/grasp_{name}.yaml`` under ``strategy``, with the pose error
-    and tactile settings given."""
+def experiment_scenario(name: str, strategy: str, *, tactile=None, **pose_error):
+    """``diagrams/grasp_{name}.yaml`` under ``strategy``, with the pose error and tactile
+    settings given."""
     scenario = load_scenario(diagrams_dir() / f"grasp_{name}.yaml")
     scenario.strategy = strategy
     for field, value in pose_error.items():
         setattr(scenario.pose_error, field, value)
     for field, value in (tactile or {}).items():
         setattr(scenario.tactile, field, value)
-    result, _ = run_trial(scenario)
-    return result.to_json()
+    return scenario
 
 
 def golden_trial(name: str, strategy: str) -> tuple[dict, golden.Trace]:

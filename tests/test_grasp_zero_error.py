@@ -2,18 +2,22 @@
 of each trial with the same scenario and seed (split from tests/test_grasp_trial.py so the two
 files run in parallel).
 
-The trials are simulated once (a module-scoped fixture) and shared by the tests that judge them.
+The trials are simulated once (a module-scoped fixture) and shared by the tests that judge them;
+a repetition simulates again the first :data:`PREFIX_S` of a trial, except the one that compares
+the command line's whole trial (the adaptive one, with tactile noise) with the API's.
 """
 
 import contextlib
 import io
 import json
 
+import numpy as np
 import pytest
-from grasp_trials import trial_json
+from grasp_trials import experiment_scenario
 
 from adagrasp_drake.cli import main
 from adagrasp_drake.paths import diagrams_dir
+from adagrasp_drake.sim.trial import run_trial, simulate_trial
 
 pytestmark = pytest.mark.slow  # every test here simulates for seconds, or shares a simulation
 
@@ -21,27 +25,38 @@ NOISY = {"location_sigma_mm": 0.5, "force_sigma_n": 0.01}
 """Tactile noise of the adaptive zero-error trial, so that its repetition exercises the seeding."""
 
 
-def _zero_error_trial(strategy: str):
-    return trial_json("sphere_finger", strategy,
-                      tactile=NOISY if strategy == "adaptive" else None, dx_mm=0.0, dy_mm=0.0)
+PREFIX_S = 5.0
+"""How much of a zero-error trial a repetition simulates, s: the approach (to about 1 s) and the
+pre-grasp's first contacts (force coordination: the fingers touch from about 3.2 s to 4.5 s)."""
+
+
+def _zero_error_scenario(strategy: str):
+    return experiment_scenario("sphere_finger", strategy,
+                               tactile=NOISY if strategy == "adaptive" else None,
+                               dx_mm=0.0, dy_mm=0.0)
 
 
 @pytest.fixture(scope="module")
 def zero_error(tmp_path_factory):
-    """Each strategy at zero error (the adaptive one with tactile noise); the impedance one
-    through the command line, with its JSON, figure and replay."""
-    results = {strategy: _zero_error_trial(strategy)
-               for strategy in ("force_coordination", "adaptive")}
+    """Each strategy at zero error: the impedance and force-coordination ones through the API,
+    with their logs; the adaptive one, with tactile noise, through the command line, with its
+    JSON, figure and replay."""
+    results, logs = {}, {}
+    for strategy in ("impedance", "force_coordination"):
+        result, logs[strategy] = run_trial(_zero_error_scenario(strategy))
+        results[strategy] = result.to_json()
     folder = tmp_path_factory.mktemp("cli")
+    noisy = folder / "grasp_sphere_finger_noisy.yaml"
+    noisy.write_text((diagrams_dir() / "grasp_sphere_finger.yaml").read_text()
+                     + f"tactile: {json.dumps(NOISY)}\n")
     out = {"plot": folder / "trial.png", "html": folder / "trial.html"}
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
-        code = main(["grasp", str(diagrams_dir() / "grasp_sphere_finger.yaml"), "--strategy",
-                     "impedance", "--dx-mm", "0", "--dy-mm", "0", "--json",
-                     "--plot", str(out["plot"]), "--html", str(out["html"])])
+        code = main(["grasp", str(noisy), "--strategy", "adaptive", "--dx-mm", "0", "--dy-mm",
+                     "0", "--json", "--plot", str(out["plot"]), "--html", str(out["html"])])
     assert code == 0
-    results["impedance"] = json.loads(buffer.getvalue())
-    results["files"] = out
+    results["adaptive"] = json.loads(buffer.getvalue())
+    results["files"], results["logs"] = out, logs
     return results
 
 
@@ -58,15 +73,30 @@ def test_the_command_line_writes_the_figure_and_the_replay(zero_error):
     assert "<html" in text.lower() and len(text) > 100_000
 
 
-@pytest.mark.parametrize("strategy", ("impedance", "force_coordination", "adaptive"))
-def test_the_same_scenario_and_seed_give_the_same_result(zero_error, strategy):
-    """A fresh run against the fixture's (the impedance one ran through the command line with a
-    replay recording, the adaptive one with tactile noise)."""
-    again = _zero_error_trial(strategy)
-    first = dict(zero_error[strategy])
+def test_the_command_line_gives_the_result_of_the_api_for_the_same_scenario_and_seed(zero_error):
+    """A fresh run through the API against the fixture's through the command line (which also
+    recorded a replay), with tactile noise, so that the seeding counts through the estimates
+    and decisions: the one whole trial simulated twice."""
+    again = run_trial(_zero_error_scenario("adaptive"))[0].to_json()
+    first = dict(zero_error["adaptive"])
     for volatile in ("wall_time_s", "real_time_factor"):
         first.pop(volatile)
         again.pop(volatile)
     # exact: the same scenario and seed through the same code in one process (the CLI's JSON
     # parses back to the same floats)
     assert again == first
+
+
+@pytest.mark.parametrize("strategy", ("impedance", "force_coordination"))
+def test_the_same_scenario_and_seed_give_the_same_trajectory(zero_error, strategy):
+    """A fresh run of the first PREFIX_S of the trial retraces the fixture's whole one, the
+    contacts and sensed forces of the pre-grasp included."""
+    prefix = simulate_trial(_zero_error_scenario(strategy), until=PREFIX_S).log
+    whole = zero_error["logs"][strategy]
+    assert prefix.t[-1] == pytest.approx(PREFIX_S)
+    assert prefix["in_contact"].any(), "no contact in the prefix: lengthen PREFIX_S"
+    n = len(prefix.t)
+    # exact: the same scenario and seed through the same code in one process
+    np.testing.assert_array_equal(prefix.t, whole.t[:n])
+    for name, values in whole.signals.items():
+        np.testing.assert_array_equal(prefix[name], values[:n], err_msg=name)
