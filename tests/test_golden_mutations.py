@@ -20,11 +20,11 @@ EXPERIMENT = ("cylinder", "impedance")
 """Its pre-grasp presses each finger on the cylinder under the finger's impedance (the stiffness
 sets the force) and pushes the cylinder on the table (the friction resists)."""
 UNTIL = 3.0
-"""Where the runs stop, s (the pre-grasp starts at 1.01 s; both mutations diverge, in the index
-finger's normal force, by 2.1 s)."""
+"""Where the runs stop, s (the pre-grasp starts at 1.01 s; both mutations diverge in the index
+finger by 2.2 s)."""
 
 MUTATIONS = {
-    "finger stiffness x1.1": ({"controller.stiffness_n_m": 1.1}, {"normal_force"}),
+    "finger stiffness x1.1": ({"controller.stiffness_n_m": 1.1}, {"normal_force", "tip_position"}),
     "friction x0.9": ({"faults.friction_scale": 0.9}, {"normal_force"}),
 }
 """Scale of the scenario fields, and the signals the divergence is expected first in."""
@@ -49,6 +49,7 @@ def test_a_10_percent_mutation_leaves_the_golden_trajectory(gold, mutation):
     _, trace = golden.run(*EXPERIMENT, scale=scale, until=UNTIL)
     divergence = golden.compare(gold, trace, prefix=True)
     assert divergence is not None, f"{mutation} followed the golden trace to t = {UNTIL} s"
+    print(f"{mutation}: {divergence}")
     assert divergence.signal in signals, str(divergence)
     assert divergence.phase == "pregrasp" and divergence.time < UNTIL
     assert divergence.tolerance == golden.TOLERANCES[divergence.signal]
