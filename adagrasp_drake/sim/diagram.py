@@ -9,6 +9,9 @@
   ``impedance`` strategy);
 * ``ContactPoseEstimator`` (fed by joint and tactile measurements only);
 * ``GraspSupervisor``: the phases, commanding the other systems;
+* ``contact_truth``: a second ``TactileSensor``, without noise, faults or the scenario's
+  threshold, sampled at the loggers' rate and connected to nothing but them: the plant's true
+  fingertip and palm contacts, which only the judge reads;
 * ``VectorLogSink`` s of the signals a trial is judged and plotted by;
 * on request, Meshcat.
 
@@ -56,6 +59,8 @@ from adagrasp_drake.sim.visualization import Visualization, add_visualization
 
 LOG_PERIOD = 0.01
 """Sample period of the trial's loggers, s."""
+TRUE_CONTACT_SIGNALS = ("in_contact", "p_FC", "n_F", "hand_object_force")
+"""The ``contact_truth`` outputs logged, each as ``true_{name}``."""
 SUPERVISOR_PERIOD = 0.01
 ARM_PERIOD = 0.01
 ESTIMATOR_PERIOD = 0.01
@@ -142,6 +147,9 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
         noise=TactileNoise(t.location_sigma_mm / 1000.0, t.force_sigma_n, scenario.seed),
         on_threshold=t.on_threshold_n, dead_fingers=faults.dead_sensor_fingers))
     connect_tactile_sensor(builder, plant, sensor)
+    truth = builder.AddNamedSystem("contact_truth", TactileSensor(
+        plant, scene.scene_graph, [scene.object_body], period=LOG_PERIOD))
+    connect_tactile_sensor(builder, plant, truth)
 
     strategy = Strategy.named(scenario.strategy)
     controller = builder.AddNamedSystem("finger_controller", HybridFingerController(
@@ -193,6 +201,8 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     }
     for name in ("in_contact", "normal_force", "p_FC", "n_F", "hand_object_force"):
         logs[name] = LogVectorOutput(sensor.GetOutputPort(name), builder, LOG_PERIOD)
+    for name in TRUE_CONTACT_SIGNALS:
+        logs[f"true_{name}"] = LogVectorOutput(truth.GetOutputPort(name), builder, LOG_PERIOD)
     for name, log in logs.items():
         log.set_name(f"log_{name}")
 

@@ -2,16 +2,19 @@
 
 :func:`run_trial` builds the diagram of a :class:`~adagrasp_drake.sim.scenario.Scenario`, simulates
 until the supervisor is done (a simulator monitor ends the run, bounded by the sum of the phases'
-timeouts), and judges the outcome from the plant's true state, which the strategy never saw:
+timeouts), and judges the outcome from the plant's true state, which the strategy never saw (the
+object's and the robot's logged poses and the diagram's ``contact_truth`` reading of the plant's
+contact results; never the tactile sensor, whose noise, threshold and faults the strategy lives
+with, nor the estimator):
 
 * ``object_lift_mm``: the rise of the object's centre of mass from the start of the lift to the end;
 * ``slipped``: the object moved more than :data:`SLIP_LIMIT` relative to the palm from the start of
   the hold (once the lift has loaded the fingers) to the end, through the shake;
 * ``palm_contact``: a palm or finger link (not a fingertip) pressed on the object with more than
   :data:`PALM_FORCE` from the grasp on;
-* ``final_dq``: the Q-distance of the fingertips' actual contacts at the end (tactile contact
-  points and normals carried into the object's true frame, so a fingertip with a dead sensor
-  does not count), with the object's real friction (a ``faults.friction_scale`` below 1
+* ``final_dq``: the Q-distance of the fingertips' actual contacts at the end (their true contact
+  points and normals carried into the object's true frame; a fingertip with a dead sensor counts
+  if it really presses), with the object's real friction (a ``faults.friction_scale`` below 1
   lowers it);
 * ``pregrasp_object_shift_mm``: how far the object's centre of mass moved horizontally from the
   start to the start of the grasp (the push of the approach and the pre-grasp);
@@ -38,7 +41,7 @@ import numpy as np
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
+from pydrake.systems.framework import Context, EventStatus
 
 from adagrasp_drake import objects
 
@@ -174,12 +177,14 @@ def run_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = Non
 
 @dataclass
 class FinishedTrial:
-    """A simulated trial: its judged result, its log and the diagram that ran it (whose plant
-    gives the kinematics of the logged states, e.g. for :mod:`adagrasp_drake.sim.golden`)."""
+    """A simulated trial: its judged result, its log, the diagram that ran it (whose plant
+    gives the kinematics of the logged states, e.g. for :mod:`adagrasp_drake.sim.golden`) and
+    the diagram's context at the end (what :func:`judge` reads besides the log)."""
 
     result: TrialResult
     log: TrialLog
     grasp: GraspDiagram
+    context: Context
 
 
 def simulate_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None = None,
@@ -242,7 +247,7 @@ def simulate_trial(scenario: Scenario, *, meshcat=None, html: str | Path | None 
         log = _finite_rows(log)
     result = judge(grasp, context, log, wall, failure=failure, failure_reason=reason)
     result.manifest = run_manifest(scenario_identity(scenario, grasp.plan))
-    return FinishedTrial(result, log, grasp)
+    return FinishedTrial(result, log, grasp, context)
 
 
 def _finite_rows(log: TrialLog) -> TrialLog:
@@ -371,7 +376,7 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     k_hold = _index_at(log, starts.get("hold", end_time))
     slip = float(np.linalg.norm(object_in_palm(len(log.t) - 1) - object_in_palm(k_hold)))
     holding = log.t >= grasp_start
-    palm_force = float(np.max(log["hand_object_force"][holding, 0], initial=0.0))
+    palm_force = float(np.max(log["true_hand_object_force"][holding, 0], initial=0.0))
     palm_contact = palm_force > PALM_FORCE
 
     faults = scenario.faults
@@ -447,12 +452,12 @@ def _final_contacts(grasp: GraspDiagram, log: TrialLog, X_WO: RigidTransform, pl
     plant.SetPositions(plant_context, grasp.scene.arm, log["arm_state"][k, :7])
     n_hand = plant.num_positions(grasp.scene.hand)
     plant.SetPositions(plant_context, grasp.scene.hand, log["hand_state"][k, :n_hand])
-    p_FC = log["p_FC"][k].reshape(-1, 3)
-    n_F = log["n_F"][k].reshape(-1, 3)
+    p_FC = log["true_p_FC"][k].reshape(-1, 3)
+    n_F = log["true_n_F"][k].reshape(-1, 3)
     X_OW = X_WO.inverse()
     names, points, normals = [], [], []
     for i, finger in enumerate(hand.FINGERS):
-        if log["in_contact"][k, i] < 0.5:
+        if log["true_in_contact"][k, i] < 0.5:
             continue
         X_WF = plant.GetFrameByName(hand.FingerNames(finger).tip_frame).CalcPoseInWorld(
             plant_context)
