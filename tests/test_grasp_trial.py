@@ -107,7 +107,8 @@ def test_impedance_pushes_the_object_further_than_force_coordination(adaptive, b
 def test_a_failed_baseline_names_its_failure(baseline, name):
     result = baseline[name]
     if not result["success"]:
-        assert result["failure_reason"] in ("no_force_closure", "slipped", "dropped", "tipped",
+        assert result["failure_reason"] in ("pushed", "no_force_closure", "slipped", "dropped",
+                                            "tipped",
                                             "palm_contact", "no_contact", "no_grasp")
     assert result["estimated_error"] is None
     assert result["compensation"] == "none"

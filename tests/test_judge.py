@@ -1,6 +1,6 @@
 """The judge reads the plant's truth, never the sensors: one simulated trial judged again with its
 tactile signals replaced by heavily noised copies keeps its verdict, and a changed true signal
-changes it (issue 18, item 3)."""
+changes it; a push beyond ``sequence.max_pregrasp_push_mm`` fails it with ``pushed``."""
 
 import numpy as np
 import pytest
@@ -74,3 +74,24 @@ def test_a_changed_true_signal_changes_the_verdict(finished):
     untouched = _rejudged(finished, {"true_in_contact": 0.0 * finished.log["true_in_contact"]})
     assert (untouched["success"], untouched["failure_reason"]) == (False, "no_force_closure")
     assert untouched["final_dq"] is None and untouched["fingers_in_contact"] == []
+
+
+def test_a_push_beyond_the_limit_fails_the_trial_as_pushed(finished):
+    push = finished.result.pregrasp_object_shift_mm
+    assert 0.0 < push < finished.grasp.scenario.sequence.max_pregrasp_push_mm
+    sequence = finished.grasp.scenario.sequence
+    limit = sequence.max_pregrasp_push_mm
+    try:
+        sequence.max_pregrasp_push_mm = 0.5 * push
+        pushed = _rejudged(finished, {})
+    finally:
+        sequence.max_pregrasp_push_mm = limit
+    assert (pushed["success"], pushed["failure_reason"]) == (False, "pushed")
+    # the earlier cause wins over a later one: pushed before the palm's contact
+    sequence.max_pregrasp_push_mm = 0.5 * push
+    try:
+        both = _rejudged(finished, {"true_hand_object_force":
+                                    finished.log["true_hand_object_force"] + 5.0})
+    finally:
+        sequence.max_pregrasp_push_mm = limit
+    assert both["failure_reason"] == "pushed"

@@ -22,8 +22,13 @@ with, nor the estimator):
   spheres, which roll).
 
 Success: the supervisor finished the shake, the object rose at least ``lift_mm - LIFT_MARGIN``
-and did not slip, no palm contact, and ``final_dq < 0``. Otherwise ``failure_reason`` says why;
-a simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN, a
+and did not slip, no palm contact, ``final_dq < 0``, and the object moved at most
+``sequence.max_pregrasp_push_mm`` before the grasp. Where several reasons apply the earliest
+cause wins: ``start_overlap`` or ``simulation_failed`` (nothing to judge), then ``tipped`` (for a
+trial that failed), then ``pushed``, then the supervisor's own failure (a timeout,
+``finger_fault``, ...), then ``dropped``, ``slipped``, ``palm_contact``, ``no_force_closure``.
+
+A simulation that fails (Drake raises, e.g. a contact solver failure, or the state turns NaN, a
 speed passes :data:`MAX_SPEED` or two bodies overlap deeper than :data:`MAX_PENETRATION`) ends
 the trial with ``simulation_failed`` and Drake's message in the notes, never a traceback. A true
 object that already overlaps the open hand at the start (a set-up too low for a tall object far
@@ -397,6 +402,8 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
             reason = "palm_contact"
         elif dq is None or dq >= 0.0:
             reason = "no_force_closure"
+    if failure is None and shift > scenario.sequence.max_pregrasp_push_mm / 1000.0:
+        reason = "pushed"  # the grasp ran on a stale estimate, whatever came of it
     if (reason is not None and failure is None and tilt > TIP_ANGLE
             and not isinstance(obj, objects.Sphere)):
         reason = "tipped"  # a sphere rolls: its turn is no tipping
