@@ -96,12 +96,23 @@ def palm_over_object(X_WO: RigidTransform, object_height: float, *,
     return RigidTransform(R_WP, top - R_WP.multiply(np.array([grasp_centre_x, 0.0, 0.0])))
 
 
-def palm_reachability(plant: MultibodyPlant, plant_context: Context, X_WO_nominal: RigidTransform):
+def palm_reachability(plant: MultibodyPlant, plant_context: Context, X_WO_nominal: RigidTransform,
+                      *, approach_height: float = 0.0, margin: float = 0.0):
     """A predicate on palm poses ``X_OP`` in the object frame: can the arm put the palm there for
-    the object at ``X_WO_nominal``? (For :func:`adagrasp_drake.grasp.planning.plan_grasp`.)"""
+    the object at ``X_WO_nominal``, ``approach_height`` (m) straight above it (where a trial's
+    approach starts), and at the palm pose shifted by ``margin`` (m) along ±x and ±y of the world
+    (where an arm compensation for an object that far off takes it)? (For
+    :func:`adagrasp_drake.grasp.planning.plan_grasp`.)"""
+    shifts = [np.zeros(3), np.array([0.0, 0.0, approach_height])]
+    if margin > 0:
+        shifts += [sign * margin * axis for axis in np.eye(3)[:2] for sign in (1.0, -1.0)]
+
     def reachable(X_OP: RigidTransform) -> bool:
+        X_WP = X_WO_nominal.multiply(X_OP)
         try:
-            solve_palm_pose(plant, plant_context, X_WO_nominal.multiply(X_OP))
+            for shift in shifts:
+                solve_palm_pose(plant, plant_context,
+                                RigidTransform(X_WP.rotation(), X_WP.translation() + shift))
         except ArmIKError:
             return False
         return True

@@ -84,17 +84,24 @@ class GraspDiagram:
     visualization: Visualization | None = None
 
 
-def grasp_plan_for(scene: Scene) -> GraspPlan:
-    """The object's planned grasp, if the arm reaches its palm pose at the scene's nominal object
-    pose (and the start pose above it), else the best plan the arm reaches. Raises ValueError
-    when there is none."""
+REACH_MARGIN = 0.020
+"""How far (m) along ±x and ±y of the world an arm compensation must be able to move the planned
+palm pose: the shifts the adaptive strategy is meant for."""
+
+
+def grasp_plan_for(scene: Scene, approach_height: float) -> GraspPlan:
+    """The object's shipped plan, if the arm reaches its palm pose at the scene's nominal object
+    pose, ``approach_height`` (m) above it where the approach starts, and shifted by
+    :data:`REACH_MARGIN`; else the best plan the arm reaches so. Raises ValueError when there is
+    none."""
     layout = scene.config.layout
     key = (scene.object_model.name, tuple(layout.table_xyz_mm), tuple(layout.object_xy_mm),
-           float(layout.object_yaw_deg))
+           float(layout.object_yaw_deg), float(approach_height))
     if key not in _PLANS_FOR_PLACEMENT:
         plan = planned_grasp(scene.object_model.name)
         reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),
-                                      scene.X_WO_nominal)
+                                      scene.X_WO_nominal, approach_height=approach_height,
+                                      margin=REACH_MARGIN)
         if not reachable(plan.X_OP):
             plan = plan_grasp(scene.object_model, palm_reachable=reachable)
         _PLANS_FOR_PLACEMENT[key] = plan
@@ -102,8 +109,8 @@ def grasp_plan_for(scene: Scene) -> GraspPlan:
 
 
 _PLANS_FOR_PLACEMENT: dict[tuple, GraspPlan] = {}
-"""The plan used by (object, table, object placement), chosen once per process (the arm's
-inverse kinematics decide it)."""
+"""The plan used by (object, table, object placement, approach height), chosen once per process
+(the arm's inverse kinematics decide it)."""
 
 
 def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
@@ -119,7 +126,7 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
                       friction_scale=faults.friction_scale)
     plant = scene.plant
     obj = scene.object_model
-    plan = grasp_plan_for(scene)
+    plan = grasp_plan_for(scene, scenario.sequence.approach_height_mm / 1000.0)
     c = scenario.controller
     actions = GraspActions(plant, obj, plan, scene.X_WO_nominal, c.approach())
     sequence = scenario.sequence
