@@ -1,6 +1,7 @@
 """Wall time and real-time factor of the paper's four grasp experiments, and the controllers' cost.
 
-Run by hand: ``python benchmarks/bench_trial.py [--strategy adaptive] [--time-step 0.001]``.
+Run by hand: ``python benchmarks/bench_trial.py [--strategy adaptive] [--time-step 0.001]
+[--held-only]``.
 For each ``diagrams/grasp_*.yaml`` it runs the trial (no visualization), then simulates the same
 scene for the same simulated time with only the plant, gravity feed-forward and constant
 commands (the arm at its start posture, the hand open), and prints both and their ratio: what
@@ -16,6 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from adagrasp_drake.control.messages import Phase
 from adagrasp_drake.sim.diagram import build_grasp_diagram
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.sim.actuation import (
@@ -58,7 +60,7 @@ def held_plant_rtf(scenario, simulated_s: float = 2.0) -> float:
     simulator = Simulator(grasp.diagram)
     context = simulator.get_mutable_context()
     supervisor = grasp.supervisor.GetMyContextFromRoot(context)
-    while grasp.supervisor.memory(supervisor).phase != "hold":
+    while grasp.supervisor.memory(supervisor).phase is not Phase.HOLD:
         if grasp.supervisor.memory(supervisor).done or context.get_time() > 60.0:
             raise RuntimeError(f"{scenario.object}: the trial never reached the hold phase")
         simulator.AdvanceTo(context.get_time() + 0.1)
@@ -86,10 +88,13 @@ def main() -> None:
     parser.add_argument("--strategy", default="adaptive")
     parser.add_argument("--time-step", type=float, default=None, help="plant time step, s")
     parser.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS))
+    parser.add_argument("--held-only", action="store_true",
+                        help="only the plant alone from each trial's holding state")
     args = parser.parse_args()
-    print(f"{'experiment':<14} {'result':<18} {'sim s':>6} {'wall s':>7} {'RTF':>5} "
-          f"{'bare wall s':>11} {'bare RTF':>8} {'ratio':>6}")
-    for name in args.experiments:
+    if not args.held_only:
+        print(f"{'experiment':<14} {'result':<18} {'sim s':>6} {'wall s':>7} {'RTF':>5} "
+              f"{'bare wall s':>11} {'bare RTF':>8} {'ratio':>6}")
+    for name in [] if args.held_only else args.experiments:
         scenario = load_scenario(diagrams_dir() / f"grasp_{name}.yaml")
         scenario.strategy = args.strategy
         if args.time_step is not None:
