@@ -262,10 +262,9 @@ class FingerState:
         return starts
 
     def pack(self) -> np.ndarray:
-        return np.concatenate(([self.mode, self.s, self.sigma, self.length], self.p0, self.p1,
-                               self.p2, self.e, self.e_dot, [self.xi], self.x_touch,
-                               [self.on_count, self.off_count, self.joint_leg], self.q0, self.q1,
-                               self.line, self.x_c, self.xdot_c, self.q_c, self.v_c))
+        """The packed vector, in the order of ``_LAYOUT``."""
+        return np.concatenate([[getattr(self, name)] if n == 1 else getattr(self, name)
+                               for name, n in self._LAYOUT])
 
     def copy(self) -> FingerState:
         return FingerState(**{k: v.copy() if isinstance(v, np.ndarray) else v
