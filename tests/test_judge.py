@@ -76,22 +76,14 @@ def test_a_changed_true_signal_changes_the_verdict(finished):
     assert untouched["final_dq"] is None and untouched["fingers_in_contact"] == []
 
 
-def test_a_push_beyond_the_limit_fails_the_trial_as_pushed(finished):
+def test_a_push_beyond_the_limit_fails_the_trial_as_pushed(finished, monkeypatch):
     push = finished.result.pregrasp_object_shift_mm
-    assert 0.0 < push < finished.grasp.scenario.sequence.max_pregrasp_push_mm
     sequence = finished.grasp.scenario.sequence
-    limit = sequence.max_pregrasp_push_mm
-    try:
-        sequence.max_pregrasp_push_mm = 0.5 * push
-        pushed = _rejudged(finished, {})
-    finally:
-        sequence.max_pregrasp_push_mm = limit
+    assert 0.0 < push < sequence.max_pregrasp_push_mm
+    monkeypatch.setattr(sequence, "max_pregrasp_push_mm", 0.5 * push)
+    pushed = _rejudged(finished, {})
     assert (pushed["success"], pushed["failure_reason"]) == (False, "pushed")
     # the earlier cause wins over a later one: pushed before the palm's contact
-    sequence.max_pregrasp_push_mm = 0.5 * push
-    try:
-        both = _rejudged(finished, {"true_hand_object_force":
-                                    finished.log["true_hand_object_force"] + 5.0})
-    finally:
-        sequence.max_pregrasp_push_mm = limit
+    both = _rejudged(finished, {"true_hand_object_force":
+                                finished.log["true_hand_object_force"] + 5.0})
     assert both["failure_reason"] == "pushed"
