@@ -197,14 +197,14 @@ class Run:
         self.memory = initial_memory(self.actions, APPROACH)
 
     def measure(self, t, *, arm_goal_id=0, arm_done=False, arm_v=None, s=None, p=None,
-                contact=None, served=0, est=NO_ESTIMATE) -> Measurements:
+                contact=None, served=0, est=NO_ESTIMATE, tracking_error=None) -> Measurements:
         return Measurements(
             t=t, arm_q=Q_START.copy(), arm_v=np.zeros(7) if arm_v is None else np.asarray(arm_v),
             arm_goal_id=arm_goal_id, arm_done=arm_done,
             state_function=states() if s is None else s,
             p_BC_commanded=np.zeros(15) if p is None else p,
             in_contact=contacts() if contact is None else contact,
-            served_request=served, estimate=est)
+            served_request=served, estimate=est, tracking_error=tracking_error)
 
     def step(self, t, **inputs):
         self.memory = advance(self.memory, self.measure(t, **inputs), self.actions,

@@ -63,8 +63,11 @@ def test_a_dead_sensor_finger_pushes_the_sphere_unfelt_and_the_other_four_lift_i
 def test_a_stuck_finger_of_a_three_finger_grasp_fails_with_finger_fault(stuck_finger):
     result = stuck_finger
     assert not result["success"] and result["failure_reason"] == "finger_fault"
-    assert any(note.startswith("ring never reported contact; the other fingers' expected "
-                               "contacts give no force closure") for note in result["notes"])
+    # its joints lag the command: a fault, not a miss
+    assert any(note.startswith("held back without a touch") and "ring" in note
+               for note in result["notes"])
+    assert any(note.startswith("ring never reported contact (ring held back: stuck")
+               for note in result["notes"])
     assert [p["name"] for p in result["phases"]][-2:] == ["estimate", "failed"]
     assert result["object_lift_mm"] < 1.0
     assert "faults injected: stuck: ring" in result["notes"]

@@ -278,6 +278,23 @@ def test_reach_output_is_on_the_line_and_goes_to_the_right_actuators(fixed):
     assert out["state_function"][i] == FREE
 
 
+def test_tracking_error_is_the_measured_tip_s_distance_from_the_commanded_one(fixed):
+    context = fixed.make(HandCommand())
+    # before the first update nothing is commanded
+    assert np.array_equal(fixed.controller.GetOutputPort("tracking_error").Eval(context),
+                          np.zeros(5))
+    cmd = _line_command(speed=0.004)
+    context = fixed.update(fixed.make(HandCommand({FINGER_NAME: cmd})), 100)
+    i = hand.FINGERS.index(FINGER_NAME)
+    lag = fixed.controller.GetOutputPort("tracking_error").Eval(context)
+    commanded = _outputs(fixed, context)["p_BC_commanded"][3 * i:3 * i + 3]
+    # the fixed hand state has not followed: the lag is the commanded travel
+    assert lag[i] == pytest.approx(np.linalg.norm(commanded - FINGER.forward(Q_START)), rel=1e-9)
+    assert lag[i] == pytest.approx(100 * PERIOD * 0.004, rel=1e-3)
+    others = [k for k in range(5) if k != i]
+    assert np.allclose(lag[others], 0.0, atol=1e-12)
+
+
 def test_debounced_touch_lost_contact_and_grasp_through_the_system(fixed):
     gains = fixed.controller.gains
     cmd = _line_command(contact_force=0.5)

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP, MISSED
-from adagrasp_drake.control.grasp_sequence import ARRIVED, DROP_TIME, SHAKE_SPEED, Strategy
+from adagrasp_drake.control.grasp_sequence import (
+    ARRIVED, BLOCKED_LAG, DROP_TIME, SHAKE_SPEED, Strategy)
 from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest, Phase
 from adagrasp_drake.objects.pose import PoseError
 from adagrasp_drake.robot import hand
@@ -970,30 +971,56 @@ def test_a_finger_still_approaching_at_the_pregrasp_timeout_is_left_out_too():
     assert m.notes[-1].startswith("grasping without index")
 
 
-def test_fingers_without_contact_fail_the_grasp_with_finger_fault_if_the_rest_lack_closure():
+def test_fingers_without_contact_fail_the_grasp_with_missed_if_the_rest_lack_closure():
     run = _silent_middle(remaining_dq=0.02)
     m = run.answer(2.3, SPHERE_NONE)
-    assert m.phase is Phase.FAILED and m.outcome == "finger_fault"
+    assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert m.notes[-1] == ("middle never reported contact; the other fingers' expected contacts "
                            "give no force closure (dQ = 0.020)")
     assert m.log[-1][0] is Phase.ESTIMATE
 
 
-def test_a_single_finger_left_is_a_finger_fault_naming_the_others():
+def test_a_single_finger_left_fails_naming_the_others():
     run = Run("adaptive")
     run.to_pregrasp()
     run.settle(2.0, s=states(thumb=CONTACT, index=MISSED, middle=MISSED))
     m = run.answer(2.3, SPHERE_NONE)
-    assert m.phase is Phase.FAILED and m.outcome == "finger_fault"
+    assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert m.notes[-1].startswith("index, middle never reported contact")
     assert "dQ = inf" in m.notes[-1]
 
 
-def test_fingers_without_contact_fail_with_finger_fault_if_no_forces_hold_the_object():
+def test_fingers_without_contact_fail_with_missed_if_no_forces_hold_the_object():
     run = _silent_middle(remaining_holds=False)
     m = run.answer(2.3, SPHERE_NONE)
-    assert m.phase is Phase.FAILED and m.outcome == "finger_fault"
+    assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert "no grasp forces within the fingertip limit" in m.notes[-1]
+
+
+def _lag(**by_finger) -> np.ndarray:
+    """Tracking errors (m), 0 unless given by finger name."""
+    lag = np.zeros(len(hand.FINGERS))
+    for f, v in by_finger.items():
+        lag[hand.FINGERS.index(f)] = v
+    return lag
+
+
+def test_a_finger_held_back_without_a_touch_is_a_finger_fault():
+    run = Run("adaptive", actions=FakeActions(remaining_dq=0.02))
+    run.to_pregrasp()
+    run.step(1.5, s=states(thumb=CONTACT), tracking_error=_lag(middle=0.9 * BLOCKED_LAG))
+    assert run.memory.blocked == ()
+    run.step(1.6, s=states(thumb=CONTACT), tracking_error=_lag(middle=1.1 * BLOCKED_LAG))
+    assert run.memory.blocked == ("middle",)
+    assert run.memory.notes[-1].startswith("held back without a touch at t = 1.60 s")
+    # a touching finger's lag is its contact force, not a fault
+    run.step(1.7, s=TWO_TOUCHED, tracking_error=_lag(thumb=0.01, middle=0.01))
+    assert run.memory.blocked == ("middle",)
+    m = run.settle(2.0, s=TWO_TOUCHED)
+    assert m.phase is Phase.ESTIMATE and m.silent == ("middle",)
+    m = run.answer(2.3, SPHERE_NONE)
+    assert m.phase is Phase.FAILED and m.outcome == "finger_fault"
+    assert m.notes[-1].startswith("middle never reported contact (middle held back")
 
 
 def test_a_refused_or_timed_out_estimate_also_leaves_the_silent_finger_out():
@@ -1006,14 +1033,50 @@ def test_a_refused_or_timed_out_estimate_also_leaves_the_silent_finger_out():
     assert "estimate timed out" in m.notes
 
 
-def test_finger_compensation_grasps_without_a_finger_silent_on_the_replanned_lines():
-    run = _silent_middle()
+def _silent_after_finger_compensation(**options) -> Run:
+    """An adaptive run whose finger compensation has just ended with the middle finger missed."""
+    run = Run("adaptive", options=replace(OPTIONS, **options))
+    run.to_pregrasp()
+    run.settle(2.0, s=TWO_TOUCHED)
     run.answer(2.3, SPHERE_FINGERS)
     run.step(2.5, p=run.at_open())
     assert run.memory.phase is Phase.FINGER_COMPENSATION
-    m = run.settle(3.0, s=TWO_TOUCHED)
+    run.settle(3.0, s=TWO_TOUCHED)
+    return run
+
+
+def test_a_finger_silent_after_the_finger_compensation_makes_the_arm_compensate():
+    run = _silent_after_finger_compensation()
+    m = run.memory
+    assert m.phase is Phase.ESTIMATE and m.escalating and m.silent == ("middle",)
+    assert m.request.request_id == 2 and m.request.components == "all"
+    assert "middle found no contact after the finger compensation" in m.notes[-1]
+    # the estimate's own decision would be fingers again; the arm moves instead, and the
+    # hand goes back to the planned lines
+    m = run.answer(3.5, SPHERE_FINGERS)
+    assert m.phase is Phase.RETRACT and m.next_phase is Phase.ARM_COMPENSATION
+    assert m.decisions == ("fingers", "arm") and m.compensations == ("finger", "arm")
+    assert m.lines == run.actions.planned_lines and not m.escalating
+    assert m.compensated == SPHERE_FINGERS.as_pose_error() and m.arm_moves == 1
+    assert m.notes[-1] == "the fingers could not compensate: the arm moves by the estimate"
+
+
+def test_with_the_arm_compensations_used_up_the_grasp_goes_on_without_the_silent_finger():
+    run = _silent_after_finger_compensation(max_arm_compensations=0)
+    m = run.memory
     assert m.phase is Phase.GRASP and m.released == ("middle",)
     assert run.actions.remainders == [(REPLANNED, ("middle",))]
+
+
+def test_a_held_back_finger_does_not_make_the_arm_compensate():
+    run = Run("adaptive")
+    run.to_pregrasp()
+    run.settle(2.0, s=TWO_TOUCHED)
+    run.answer(2.3, SPHERE_FINGERS)
+    run.step(2.5, p=run.at_open())
+    run.step(2.8, s=states(thumb=CONTACT), tracking_error=_lag(middle=0.01))
+    m = run.settle(3.0, s=TWO_TOUCHED)
+    assert m.blocked == ("middle",) and m.phase is Phase.GRASP and m.released == ("middle",)
 
 
 def test_a_later_pregrasp_with_every_finger_touching_keeps_them_all():

@@ -18,13 +18,14 @@ from grasp_sequences import (ALL_CONTACT, APPROACH, HOLDING, OPTIONS, Q_START, S
 
 
 def _fix_inputs(system, context, *, arm_goal_id=0, arm_done=0, s=None, p=None, contact=None,
-                est=NO_ESTIMATE, served=0, arm_v=None):
+                est=NO_ESTIMATE, served=0, arm_v=None, lag=None):
     arm = np.concatenate([Q_START, np.zeros(7) if arm_v is None else arm_v])
     system.GetInputPort("arm_state").FixValue(context, arm)
     system.GetInputPort("arm_goal_id").FixValue(context, [arm_goal_id])
     system.GetInputPort("arm_done").FixValue(context, [arm_done])
     system.GetInputPort("state_function").FixValue(context, states() if s is None else s)
     system.GetInputPort("p_BC_commanded").FixValue(context, np.zeros(15) if p is None else p)
+    system.GetInputPort("tracking_error").FixValue(context, np.zeros(5) if lag is None else lag)
     system.GetInputPort("in_contact").FixValue(context, contacts() if contact is None else contact)
     system.GetInputPort("estimate").FixValue(context, AbstractValue.Make(est))
     system.GetInputPort("served_request").FixValue(context, [served])
@@ -41,11 +42,12 @@ def test_system_declares_the_documented_ports():
     inputs = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
     outputs = [system.get_output_port(i).get_name() for i in range(system.num_output_ports())]
     assert inputs == ["arm_state", "arm_goal_id", "arm_done", "state_function", "p_BC_commanded",
-                      "in_contact", "estimate", "served_request"]
+                      "tracking_error", "in_contact", "estimate", "served_request"]
     assert outputs == ["hand_command", "arm_goal", "estimate_request", "phase", "done", "memory"]
     sizes = {n: system.GetInputPort(n).size() for n in inputs if n != "estimate"}
     assert sizes == {"arm_state": 14, "arm_goal_id": 1, "arm_done": 1, "state_function": 5,
-                     "p_BC_commanded": 15, "in_contact": 5, "served_request": 1}
+                     "p_BC_commanded": 15, "tracking_error": 5, "in_contact": 5,
+                     "served_request": 1}
 
 
 def test_system_outputs_of_the_initial_memory():
@@ -72,8 +74,9 @@ def test_system_measurements_read_every_input():
     context.SetTime(1.25)
     v = np.full(7, 0.003)
     p = np.arange(15) * 1e-3
+    lag = np.linspace(0.0, 0.004, 5)
     _fix_inputs(system, context, arm_goal_id=3, arm_done=1, s=ALL_CONTACT, p=p,
-                contact=HOLDING, est=SPHERE_ARM, served=4, arm_v=v)
+                contact=HOLDING, est=SPHERE_ARM, served=4, arm_v=v, lag=lag)
     m = system.measurements(context)
     assert m.t == 1.25 and m.arm_goal_id == 3 and m.arm_done is True and m.served_request == 4
     np.testing.assert_array_equal(m.arm_q, Q_START)
@@ -81,6 +84,7 @@ def test_system_measurements_read_every_input():
     np.testing.assert_array_equal(m.state_function, ALL_CONTACT)
     np.testing.assert_array_equal(m.p_BC_commanded, p)
     np.testing.assert_array_equal(m.in_contact, HOLDING)
+    np.testing.assert_array_equal(m.tracking_error, lag)
     assert m.estimate == SPHERE_ARM
     _fix_inputs(system, context)
     assert system.measurements(context).estimate == NO_ESTIMATE

@@ -18,7 +18,10 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   after the compensations made so far: ``none`` grasps; ``fingers`` retracts and reaches again on
   replanned lines (``finger_compensation``); ``arm`` retracts, moves the palm with the estimated
   object (``arm_compensation``) and pre-grasps again, at most ``max_arm_compensations`` times
-  (then the fingers compensate what is left).
+  (then the fingers compensate what is left). A planned finger that finds nothing is
+  information, not a fault: when a finger compensation leaves a finger without contact, the
+  error is beyond what the fingers reach, and the contacts of that pre-grasp give a new
+  estimate by which the arm moves (while arm compensations remain).
 * ``retract``: the fingers go back to the open hand (clear of the object wherever it is).
 * ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s`` (the
   phase ends then if every finger grasps or has missed, else at its timeout). Under
@@ -26,8 +29,10 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   or still approaching at the timeout: a dead sensor, a stuck finger, or an object out of its
   reach) is left out and retracts, if the other fingers' expected contacts still give force
   closure (``dQ < 0``) and a force distribution within the fingertip limit holds the object with
-  them (their grasp forces are then that distribution's); otherwise the grasp fails with
-  ``finger_fault``, naming the fingers. The baselines grasp with every planned finger.
+  them (their grasp forces are then that distribution's); otherwise the grasp fails, naming
+  the fingers: with ``finger_fault`` if one of them was seen held back (its measured fingertip
+  lagging the command by more than :data:`BLOCKED_LAG` without a touch: stuck, or pressing with
+  a dead sensor), else with ``missed``. The baselines grasp with every planned finger.
 * ``lift``: the palm rises ``lift_mm``; ``hold``: still for ``hold_s``; ``shake``: out
   ``shake_mm`` sideways and back. Losing tactile contact (fewer than two fingertips touching for
   0.1 s) in these phases ends in ``failed`` with ``dropped``.
@@ -69,14 +74,18 @@ DROP_TIME = 0.1
 """Tactile contact lost this long in lift, hold or shake means the object dropped, s."""
 SHAKE_SPEED = 1.5
 """Peak joint speed allowed in the shake, rad/s."""
+BLOCKED_LAG = 0.003
+"""A finger without a touch whose measured fingertip lags its command by more than this is held
+back (stuck, or pressing with a dead sensor), m: a free finger tracks within 0.2 mm, and a sensed
+touch (under 1 N) bends the position loop by about 1 mm."""
 
 
 @dataclass(frozen=True)
 class Measurements:
     """The supervisor's inputs at one update: time (s), the arm's measured joint angles and
     speeds (rad, rad/s), the id of the arm goal being served and whether its motion is done, the
-    fingers' state functions and commanded
-    tip points (base frames, m), the fingertips' contact flags, and the estimator's answer."""
+    fingers' state functions, commanded tip points (base frames, m) and tracking errors (m; None:
+    not measured), the fingertips' contact flags, and the estimator's answer."""
 
     t: float
     arm_q: np.ndarray
@@ -88,6 +97,7 @@ class Measurements:
     in_contact: np.ndarray
     served_request: int = 0
     estimate: PoseErrorEstimate = NO_ESTIMATE
+    tracking_error: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -101,9 +111,11 @@ class Memory:
     drop timers; whether a probe finger takes part (``probing``) and the approach was stopped by
     a touch (``stopped``); the lines and probe flag of the fingers a retraction waits for
     (``retracting``); the planned fingers the last pre-grasp ended without contact (``silent``),
-    those left out of the grasp (``released``) and the grasp forces of the others
-    (``grasp_forces``, one per plan finger; empty: the planned ones); ``outcome`` (the failure
-    reason, or "" on success).
+    those whose joints showed them held back without a touch (``blocked``), those left out of the
+    grasp (``released``) and the grasp forces of the others (``grasp_forces``, one per plan
+    finger; empty: the planned ones); whether the estimate awaited follows a finger compensation
+    that left fingers without contact (``escalating``: the arm compensates next); ``outcome``
+    (the failure reason, or "" on success).
     """
 
     phase: Phase
@@ -127,6 +139,8 @@ class Memory:
     stable_since: float = 0.0
     lost_since: float | None = None
     silent: tuple = ()
+    blocked: tuple = ()
+    escalating: bool = False
     released: tuple = ()
     grasp_forces: tuple = ()
     outcome: str | None = None
@@ -301,19 +315,24 @@ def _on_timeout(memory: Memory, m: Measurements, actions) -> Memory:
 
 def _start_grasp(memory: Memory, t: float, actions, **changes) -> Memory:
     """Enter the grasp with ``changes``, leaving out the ``silent`` fingers if the others still
-    hold the object, else fail with ``finger_fault`` (see the module docstring)."""
+    hold the object, else fail: with ``finger_fault`` when a silent finger's joints showed it
+    held back, else with ``missed`` (see the module docstring)."""
     memory = replace(memory, **changes)
     if memory.silent:
         names = ", ".join(memory.silent)
+        faulty = [f for f in memory.silent if f in memory.blocked]
+        reason = "finger_fault" if faulty else "missed"
+        why = (f"{names} never reported contact" +
+               (f" ({', '.join(faulty)} held back: stuck, or a dead sensor)" if faulty else ""))
         rest = actions.remaining(memory.lines, memory.silent)
         if not rest.dq < 0.0:
-            return _fail(memory, t, "finger_fault",
-                         f"{names} never reported contact; the other fingers' expected contacts "
-                         f"give no force closure (dQ = {rest.dq:.3f})")
+            return _fail(memory, t, reason,
+                         f"{why}; the other fingers' expected contacts give no force closure "
+                         f"(dQ = {rest.dq:.3f})")
         if rest.grasp_forces is None:
-            return _fail(memory, t, "finger_fault",
-                         f"{names} never reported contact; no grasp forces within the fingertip "
-                         f"limit hold the object with the other fingers (dQ = {rest.dq:.3f})")
+            return _fail(memory, t, reason,
+                         f"{why}; no grasp forces within the fingertip limit hold the object "
+                         f"with the other fingers (dQ = {rest.dq:.3f})")
         memory = replace(memory, released=memory.silent, grasp_forces=rest.grasp_forces,
                          notes=memory.notes + (f"grasping without {names}, which never reported "
                                                f"contact: the other fingers' expected contacts "
@@ -327,6 +346,7 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     fingers = _planned(actions, memory)
     s = np.asarray(m.state_function, float)
     touching = int(sum(1 for i in fingers if s[i] == CONTACT))
+    memory = _watch_lag(memory, m, fingers, s)
     if strategy.coordinated:
         memory = _stable(memory, tuple(int(s[i]) for i in fingers), t)
         complete = all(s[i] in (CONTACT, MISSED) for i in fingers)
@@ -351,11 +371,41 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
                    if line is not None and s[hand.FINGERS.index(f)] != CONTACT
                    ) if strategy.adaptive else ()
     if strategy.adaptive and memory.phase is Phase.PREGRASP:
-        components = ("all" if actions.obj.rotating else
-                      "angle" if memory.arm_moves == 0 else "position")
-        request = EstimateRequest(memory.request.request_id + 1, components, memory.compensated)
-        return _enter(memory, Phase.ESTIMATE, t, request=request, notes=notes, silent=silent)
+        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory), notes=notes,
+                      silent=silent)
+    unexplained = [f for f in silent if f not in memory.blocked]
+    if unexplained and memory.arm_moves < options.max_arm_compensations:
+        # The replanned lines found nothing for these fingers: the error is beyond what the
+        # fingers reach, so estimate again from this pre-grasp's contacts and move the arm.
+        notes += (f"{', '.join(unexplained)} found no contact after the finger compensation: "
+                  "estimating again, for the arm",)
+        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory), notes=notes,
+                      silent=silent, escalating=True)
     return _start_grasp(memory, t, actions, notes=notes, silent=silent)
+
+
+def _request(actions, memory: Memory) -> EstimateRequest:
+    """The next estimate request: rotating bodies everything; others Δθ first, then (after the
+    arm has turned) Δx, Δy."""
+    components = ("all" if actions.obj.rotating else
+                  "angle" if memory.arm_moves == 0 else "position")
+    return EstimateRequest(memory.request.request_id + 1, components, memory.compensated)
+
+
+def _watch_lag(memory: Memory, m: Measurements, fingers, s: np.ndarray) -> Memory:
+    """Memory with the fingers (of ``fingers``, not touching) whose tracking error exceeds
+    :data:`BLOCKED_LAG` added to ``blocked``, noted once."""
+    if m.tracking_error is None:
+        return memory
+    lag = np.asarray(m.tracking_error, float)
+    held = [hand.FINGERS[i] for i in fingers if s[i] != CONTACT and lag[i] > BLOCKED_LAG
+            and hand.FINGERS[i] not in memory.blocked]
+    if not held:
+        return memory
+    text = ", ".join(f"{f} {1000 * lag[hand.FINGERS.index(f)]:.1f} mm" for f in held)
+    return replace(memory, blocked=memory.blocked + tuple(held),
+                   notes=memory.notes + (f"held back without a touch at t = {m.t:.2f} s (joints "
+                                         f"lag the command: {text})",))
 
 
 def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, rule) -> Memory:
@@ -372,17 +422,23 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
     estimates = memory.estimates + (estimate,)
     notes = memory.notes + (f"estimate {len(estimates)}: {decision.action} ({decision.reason})",)
     action = decision.action
+    if memory.escalating:
+        action = "arm"
+        notes += ("the fingers could not compensate: the arm moves by the estimate",)
     if action == "arm" and memory.arm_moves >= options.max_arm_compensations:
         action = "fingers"
         notes += ("arm compensations used up: the fingers compensate",)
     common = dict(estimates=estimates, notes=notes, decisions=memory.decisions + (action,),
-                  retracting=(memory.lines, memory.probing))
+                  retracting=(memory.lines, memory.probing), escalating=False)
     if action == "none":
         return _start_grasp(memory, t, actions, **common)
     if action == "arm":
         # Undetermined components are reported as 0 relative to the pose believed so far, so
         # the arm moves by what was seen.
+        # The hand goes back to the plan relative to the object believed: the planned lines
+        # (after an escalation they were replanned ones) and the probe.
         return _enter(memory, Phase.RETRACT, t, **common, next_phase=Phase.ARM_COMPENSATION,
+                      lines=actions.planned_lines, probing=actions.probe is not None,
                       compensated=total, arm_moves=memory.arm_moves + 1,
                       compensations=memory.compensations + ("arm",),
                       hand_command=_hand(actions, memory, "retract"))

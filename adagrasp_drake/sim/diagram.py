@@ -183,7 +183,7 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     for name in ("done", "goal_id"):
         builder.Connect(arm_controller.GetOutputPort(name),
                         supervisor.GetInputPort(f"arm_{name}"))
-    for name in ("state_function", "p_BC_commanded"):
+    for name in ("state_function", "p_BC_commanded", "tracking_error"):
         builder.Connect(controller.GetOutputPort(name), supervisor.GetInputPort(name))
     builder.Connect(sensor.GetOutputPort("in_contact"), supervisor.GetInputPort("in_contact"))
     builder.Connect(estimator.GetOutputPort("estimate"), supervisor.GetInputPort("estimate"))

@@ -40,11 +40,14 @@ class HybridFingerController(LeafSystem):
     :class:`~adagrasp_drake.control.messages.HandCommand`). Outputs:
     ``desired_state`` (30 = [q_d; v_d] in the order of the hand's actuators, for
     ``plant.get_desired_state_input_port(hand)``), ``state_function`` (5: 0 free, 1 contact,
-    2 grasp, -1 missed) and ``p_BC_commanded`` (15, m, each finger's commanded fingertip centre in
-    its base frame). ``period`` (s) is the controller rate; ``impedance_only`` the baseline
-    strategy without state-function switching. Before the first update the desired state and the
-    commanded fingertip are the measured ones. The TactileSensor must measure the five fingers in
-    ``hand.FINGERS`` order. Raises ValueError for a period outside (0, 0.02] s.
+    2 grasp, -1 missed), ``p_BC_commanded`` (15, m, each finger's commanded fingertip centre in
+    its base frame) and ``tracking_error`` (5, m: how far each measured fingertip centre is from
+    the commanded one; 0 before the first update). A finger that lags its command by millimetres
+    without a touch is held back: stuck, or pressing with a dead sensor. ``period`` (s) is the
+    controller rate; ``impedance_only`` the baseline strategy without state-function switching.
+    Before the first update the desired state and the commanded fingertip are the measured ones.
+    The TactileSensor must measure the five fingers in ``hand.FINGERS`` order. Raises ValueError
+    for a period outside (0, 0.02] s.
     """
 
     def __init__(self, plant: MultibodyPlant, hand_model, *, period: float = PERIOD,
@@ -100,6 +103,10 @@ class HybridFingerController(LeafSystem):
                                      prerequisites_of_calc={self.xd_ticket(),
                                                             self.input_port_ticket(
                                                                 self._state_port.get_index())})
+        self.DeclareVectorOutputPort("tracking_error", len(hand.FINGERS), self._calc_lag,
+                                     prerequisites_of_calc={self.xd_ticket(),
+                                                            self.input_port_ticket(
+                                                                self._state_port.get_index())})
 
     @property
     def period(self) -> float:
@@ -148,6 +155,15 @@ class HybridFingerController(LeafSystem):
                 if x[self._mode_at[3 * i]] < 0:
                     out[3 * i:3 * i + 3] = FINGER.forward(q[index])
         output.SetFromVector(out)
+
+    def _calc_lag(self, context: Context, output: BasicVector) -> None:
+        x = context.get_discrete_state(self._xd).get_value()
+        q = self._state_port.Eval(context)[:self._nq]
+        lag = np.zeros(len(hand.FINGERS))
+        for i, index in enumerate(self._q_index):
+            if x[self._mode_at[3 * i]] >= 0:
+                lag[i] = np.linalg.norm(FINGER.forward(q[index]) - x[self._xc_at[3 * i:3 * i + 3]])
+        output.SetFromVector(lag)
 
 
 def connect_finger_controller(builder, plant: MultibodyPlant, hand_model, controller,

@@ -25,7 +25,8 @@ class GraspSupervisor(LeafSystem):
 
     Inputs: ``arm_state`` (the plant's arm state [q; v], twice the arm's joints), ``arm_goal_id``
     and ``arm_done`` (1 each, the arm controller's), ``state_function`` (one per finger) and
-    ``p_BC_commanded`` (3 per finger) from the finger controller, ``in_contact`` (one per finger)
+    ``p_BC_commanded`` (3 per finger) and ``tracking_error`` (one per finger) from the finger
+    controller, ``in_contact`` (one per finger)
     from the tactile sensor, ``estimate`` (abstract ``PoseErrorEstimate``) and ``served_request``
     (1) from the estimator. Outputs: ``hand_command``, ``arm_goal`` and ``estimate_request``
     (abstract messages of :mod:`adagrasp_drake.control.messages`), ``phase`` (1, the
@@ -50,6 +51,7 @@ class GraspSupervisor(LeafSystem):
         self._arm_done_port = self.DeclareVectorInputPort("arm_done", 1)
         self._s_port = self.DeclareVectorInputPort("state_function", n)
         self._tips_port = self.DeclareVectorInputPort("p_BC_commanded", 3 * n)
+        self._lag_port = self.DeclareVectorInputPort("tracking_error", n)
         self._contact_port = self.DeclareVectorInputPort("in_contact", n)
         self._estimate_port = self.DeclareAbstractInputPort(
             "estimate", AbstractValue.Make(NO_ESTIMATE))
@@ -86,6 +88,7 @@ class GraspSupervisor(LeafSystem):
             arm_done=bool(self._arm_done_port.Eval(context)[0] > 0.5),
             state_function=self._s_port.Eval(context), p_BC_commanded=self._tips_port.Eval(context),
             in_contact=self._contact_port.Eval(context),
+            tracking_error=self._lag_port.Eval(context),
             served_request=int(round(self._served_port.Eval(context)[0])),
             estimate=self._estimate_port.Eval(context))
 
