@@ -2,9 +2,9 @@
 
 Run by hand: ``python benchmarks/bench_noise.py [--seeds 3] [--workers 2]``. Each experiment
 (``diagrams/grasp_sphere_finger.yaml``, ``diagrams/grasp_block.yaml``, adaptive) runs at each
-tactile location noise sigma (0 to 4 mm, encoders exact) and at each joint-encoder noise sigma
-(tactile exact), ``--seeds`` seeds per level, in parallel trial processes (the campaign's local
-pool). It prints per level the success rate and the estimation error (each component's first
+tactile location noise sigma (0 to 4 mm, encoders and forces exact) and at each joint-encoder noise
+sigma (tactile exact), ``--seeds`` seeds per level, in parallel trial processes (the campaign's
+local pool). It prints per level the success rate and the estimation error (each component's first
 estimate against the truth, as in ``adagrasp report``: position mm, angle deg, mean and max), then,
 per experiment, the first level whose mean estimation error reaches the paper's hardware figures
 (about 3 mm and 4 deg) with its success rate, and the first level whose success rate falls below the
@@ -40,7 +40,7 @@ def specs(seeds: int) -> list[TrialSpec]:
         for label, location, encoder in levels():
             for seed in range(seeds):
                 tactile = replace(base.tactile, location_sigma_mm=location,
-                                  encoder_sigma_rad=encoder)
+                                  encoder_sigma_rad=encoder, force_sigma_n=0.0)
                 scenario = replace(base, strategy="adaptive", seed=seed, tactile=tactile)
                 out.append(TrialSpec(f"{name}/{label}/{seed}", scenario.object, label, seed,
                                      "adaptive", scenario.validate()))

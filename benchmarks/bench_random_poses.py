@@ -3,9 +3,10 @@ of six paper objects, per object the successes, failure reasons, compensations, 
 errors and pre-grasp pushes (issue 18, item 5).
 
 Run by hand: ``python benchmarks/bench_random_poses.py [--seed 0] [--per-object 5] [--workers 2]
-[--out FILE.json]``. Each pose draws a shift whose length is uniform in 5-20 mm and whose
+[--ideal] [--out FILE.json]``. Each pose draws a shift whose length is uniform in 5-20 mm and whose
 direction is uniform around the circle, and for a non-rotating body a turn uniform in ±20°;
-both strategies meet the same poses and seeds.
+both strategies meet the same poses and seeds (which also seed the sensor noise; ``--ideal``
+switches it off).
 The draws depend on the seed only, so the table is the same on any machine; the wall times are
 not.
 """
@@ -57,14 +58,15 @@ def draw_poses(seed: int, per_object: int) -> list[dict]:
     return poses
 
 
-def specs(poses: list[dict]) -> list[TrialSpec]:
-    """One trial per pose and strategy."""
+def specs(poses: list[dict], ideal: bool = False) -> list[TrialSpec]:
+    """One trial per pose and strategy (``ideal``: with the noise-free sensor)."""
     out = []
     for pose in poses:
         for strategy in STRATEGIES:
             scenario = Scenario(object=pose["object"], strategy=strategy, seed=pose["seed"],
                                 pose_error=PoseErrorConfig(pose["dx_mm"], pose["dy_mm"],
                                                            pose["dtheta_deg"]))
+            scenario.tactile.ideal = ideal
             key = f"{pose['object']}/{pose['index']}/{strategy}"
             out.append(TrialSpec(key, pose["object"], "random", pose["index"], strategy,
                                  scenario.validate()))
@@ -87,7 +89,7 @@ def estimate_error(result: dict) -> tuple[float | None, float | None]:
 def table(rows: dict[str, dict]) -> str:
     """Per object and strategy: successes, failure reasons, compensations, mean (max)
     first-estimate errors and mean (max) pushes; then the totals."""
-    lines = [f"{'object':<22}{'strategy':<20}{'success':>8}  {'failures':<58}{'compensation':<26}"
+    lines = [f"{'object':<22}{'strategy':<20}{'success':>8}  {'failures':<64}{'compensation':<26}"
              f"{'estimate mm':>14}{'angle deg':>14}{'push mm':>14}"]
 
     def mean_max(values):
@@ -106,11 +108,29 @@ def table(rows: dict[str, dict]) -> str:
             errors = [estimate_error(r) for r in results]
             lines.append(
                 f"{name:<22}{strategy:<20}{wins:>4}/{len(chosen):<3}  "
-                f"{', '.join(f'{k} {v}' for k, v in sorted(reasons.items())) or '-':<58}"
+                f"{', '.join(f'{k} {v}' for k, v in sorted(reasons.items())) or '-':<64}"
                 f"{', '.join(f'{k} {v}' for k, v in sorted(comps.items())):<26}"
                 f"{mean_max(e[0] for e in errors):>14}{mean_max(e[1] for e in errors):>14}"
                 f"{mean_max(r['pregrasp_object_shift_mm'] for r in results):>14}")
     return "\n".join(lines)
+
+
+def run_all(todo: list[TrialSpec], workers: int, label: str) -> dict[str, dict]:
+    """Run ``todo`` on ``workers`` local worker processes, printing each trial as it ends: per
+    key (in ``todo``'s order) success, failure reason, status, wall time (s) and the result."""
+    pool = LocalPool(workers)
+    rows = {}
+    try:
+        for row in pool.rows(todo, label, TIME_LIMIT_S, DEFAULT_RUNNER):
+            result = row.result if isinstance(row.result, dict) else None
+            rows[row.key] = {"success": bool(row.success), "failure_reason": row.failure_reason,
+                             "status": row.status, "wall_s": round(row.wall_time_s, 2),
+                             "result": result}
+            print(f"  {row.key:<44} {row.status:<8} {str(row.failure_reason):<22} "
+                  f"{row.wall_time_s:7.1f} s", flush=True)
+    finally:
+        pool.close()
+    return {spec.key: rows[spec.key] for spec in todo}
 
 
 def main() -> int:
@@ -118,6 +138,8 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--per-object", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--ideal", action="store_true",
+                        help="the noise-free sensor (default: the scenario's realistic noise)")
     parser.add_argument("--out", type=Path, help="write the poses and every trial's row here")
     parser.add_argument("--table", type=Path, metavar="FILE.json",
                         help="print the table of an --out file again, running nothing")
@@ -128,23 +150,13 @@ def main() -> int:
         print(table(json.loads(args.table.read_text())["rows"]))
         return 0
     poses = draw_poses(args.seed, args.per_object)
-    todo = specs(poses)
+    todo = specs(poses, args.ideal)
     print(f"{len(poses)} poses (seed {args.seed}), {len(todo)} trials, {args.workers} workers, "
           f"{os.cpu_count()} cores", flush=True)
-    pool = LocalPool(args.workers)
-    rows, start = {}, time.perf_counter()
-    try:
-        for row in pool.rows(todo, "random-poses", TIME_LIMIT_S, DEFAULT_RUNNER):
-            result = row.result if isinstance(row.result, dict) else None
-            rows[row.key] = {"success": bool(row.success), "failure_reason": row.failure_reason,
-                             "status": row.status, "wall_s": round(row.wall_time_s, 2),
-                             "result": result}
-            print(f"  {row.key:<44} {row.status:<8} {str(row.failure_reason):<22} "
-                  f"{row.wall_time_s:7.1f} s", flush=True)
-    finally:
-        pool.close()
+    start = time.perf_counter()
+    rows = run_all(todo, args.workers, "random-poses")
     wall = time.perf_counter() - start
-    ordered = {spec.key: rows[spec.key] for spec in todo}
+    ordered = rows
     print()
     print(table(ordered))
     print(f"\n{len(todo)} trials in {wall:.0f} s wall")

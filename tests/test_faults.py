@@ -2,8 +2,9 @@
 
 One shortened trial per fault (module fixtures): the Φ72 sphere or the block at zero pose error,
 adaptive strategy, the palm 20 mm above its pre-grasp pose, a 60 mm lift, 0.5 s hold and a
-10 mm shake. The supervisor is never told of a fault: it sees a dead sensor or a stuck finger
-only as a planned finger that ends the pre-grasp without contact.
+10 mm shake, the ideal sensor (so that what happens is the fault's, not the noise's). The
+supervisor is never told of a fault: it sees a dead sensor or a stuck finger only through the
+tactile and joint signals (no touch; a stuck finger's joints lag its command).
 """
 
 import pytest
@@ -20,6 +21,7 @@ def _trial(obj: str, **faults) -> dict:
     scenario.sequence.lift_mm = 60.0
     scenario.sequence.hold_s = 0.5
     scenario.sequence.shake_mm = 10.0
+    scenario.tactile.ideal = True
     for name, value in faults.items():
         setattr(scenario.faults, name, value)
     result, _ = run_trial(scenario)

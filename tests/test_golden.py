@@ -321,6 +321,7 @@ def test_a_mutation_scales_the_scenario_fields_it_names():
     plain = golden.scenario_for("cylinder", "impedance")
     mutated = golden.scenario_for("cylinder", "impedance", golden._parse_scale(
         ["controller.stiffness_n_m=1.1", "faults.friction_scale=0.9"]))
+    assert plain.tactile.ideal and mutated.tactile.ideal
     assert mutated.strategy == "impedance" and mutated.object == "cylinder_d40_h200"
     assert mutated.controller.stiffness_n_m == pytest.approx(
         1.1 * plain.controller.stiffness_n_m, rel=1e-12)

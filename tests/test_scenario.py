@@ -188,7 +188,7 @@ MALFORMED = [
      ["controller.off_force_n (0.04 N)", "controller.on_force_n (0.03 N)"]),
     # tactile
     ("tactile-force-noise-negative", "tactile: {force_sigma_n: -0.1}\n",
-     ["tactile.force_sigma_n", "[0, 5] N"]),
+     ["tactile.force_sigma_n", "[0, 1] N"]),
     ("tactile-location-noise-negative", "tactile: {location_sigma_mm: -1}\n",
      ["tactile.location_sigma_mm"]),
     ("tactile-period-zero", "tactile: {period_s: 0}\n", ["tactile.period_s"]),
@@ -474,6 +474,26 @@ def test_value_at_its_range_limit_is_accepted(path, end):
     if (path, end) == ("controller.on_force_n", "low"):
         scenario.controller.off_force_n = _RANGES["controller.off_force_n"][0]
     assert scenario.validate() is scenario
+
+
+def test_the_touch_threshold_is_at_least_three_force_sigmas_and_a_held_force_three_more():
+    tactile = Scenario().tactile
+    assert tactile.threshold() == pytest.approx(0.045)  # 3 x 0.015 N, above the 0.02 N default
+    assert tactile.held_force_floor() == pytest.approx(0.09)
+    tactile.force_sigma_n = 0.002
+    assert tactile.threshold() == tactile.on_threshold_n == 0.02
+    assert tactile.held_force_floor() == pytest.approx(0.026)
+    tactile.ideal = True
+    assert tactile.sigmas() == (0.0, 0.0, 0.0)
+    assert tactile.threshold() == 0.02 and tactile.held_force_floor() == 0.0
+
+
+def test_realistic_sensing_is_the_default():
+    tactile = Scenario().tactile
+    assert not tactile.ideal
+    assert tactile.sigmas() == pytest.approx((0.001, 0.015, 0.002))
+    approach = Scenario().controller.approach(tactile.held_force_floor())
+    assert approach.min_contact_force == pytest.approx(0.09)
 
 
 @pytest.mark.parametrize("path, value", [

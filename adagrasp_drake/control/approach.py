@@ -14,20 +14,21 @@ from dataclasses import dataclass, fields
 class FingerApproach:
     """The pre-grasp and grasp motion of the fingers (SI units).
 
-    ``contact_force`` (N): the force a finger holds once it touches in the pre-grasp, at most
-    (a finger low on a tall, light object gets less, see
-    :func:`~adagrasp_drake.control.finger_control.default_contact_force`). ``approach_speed``
-    (m/s): along the approach line, where a touch can come (at 4 mm/s the touch peaks near
-    0.1 N on a welded block, at 10 mm/s at 0.2-0.3 N; 8 mm/s moved the object in the paper's
-    four experiments no more than 4 mm/s did and cut their simulated time by 10-25 %, see
-    docs/method.md); ``lead_speed`` (m/s): from the open hand
-    to the line's start and back in a retraction. ``overtravel`` (m): how far past the expected
-    contact a finger goes before it counts as missed. ``grasp_force_scale`` multiplies the
-    planned grasp forces (which already hold twice the weight), each then at least
-    ``min_grasp_force`` (N).
+    ``contact_force`` (N): the force a finger holds once it touches in the pre-grasp, at most (a
+    finger low on a tall, light object gets less, see
+    :func:`~adagrasp_drake.control.finger_control.default_contact_force`), and at least
+    ``min_contact_force`` (N; a noisy sensor needs more to keep reporting the touch).
+    ``approach_speed`` (m/s): along the approach line, where a touch can come (at 4 mm/s the touch
+    peaks near 0.1 N on a welded block, at 10 mm/s at 0.2-0.3 N; 8 mm/s moved the object in the
+    paper's four experiments no more than 4 mm/s did and cut their simulated time by 10-25 %, see
+    docs/method.md); ``lead_speed`` (m/s): from the open hand to the line's start and back in a
+    retraction. ``overtravel`` (m): how far past the expected contact a finger goes before it counts
+    as missed. ``grasp_force_scale`` multiplies the planned grasp forces (which already hold twice
+    the weight), each then at least ``min_grasp_force`` (N).
     """
 
     contact_force: float = 0.1
+    min_contact_force: float = 0.05
     approach_speed: float = 0.008
     lead_speed: float = 0.025
     overtravel: float = 0.030

@@ -158,7 +158,7 @@ class ControlGains:
     ``tip_reference_force`` (N), scaled as ``F^-1/2`` (a rounded hydroelastic tip pressed on a flat
     face gives a force growing with the square of the penetration). ``on_force``/``off_force``
     (N): touch and release thresholds (the touch threshold used is at most ``touch_fraction`` of
-    F_c);
+    F_c, and at least ``touch_floor``, the lowest the sensor's force noise allows);
     ``debounce`` and ``lost_samples``: consecutive samples needed to switch 0 -> 1 and 1 -> 0.
     ``grasp_time`` (s): the commanded point settles (critically damped, to 2 %) on the grasp
     target in this time (on a welded block 0.2 s overshot a 2 N grasp by 15 %, the impedance's
@@ -180,22 +180,23 @@ class ControlGains:
     on_force: float = 0.05
     off_force: float = 0.02
     touch_fraction: float = 0.3
+    touch_floor: float = 0.0
     grasp_time: float = 0.2
     debounce: int = 3
     lost_samples: int = 50
 
     def __post_init__(self):
-        check_positive(self, "control gain", may_be_zero=("force_kp",))
+        check_positive(self, "control gain", may_be_zero=("force_kp", "touch_floor"))
         if self.off_force >= self.on_force:
             raise ValueError(f"control gain off_force ({self.off_force}) must be below on_force "
                              f"({self.on_force})")
 
     def touch_threshold(self, contact_force: float) -> float:
         """F_on for a contact force setpoint F_c (N): ``on_force``, at most
-        ``touch_fraction F_c``."""
+        ``touch_fraction F_c``, at least ``touch_floor``."""
         if contact_force > 0:
-            return min(self.on_force, self.touch_fraction * contact_force)
-        return self.on_force
+            return max(self.touch_floor, min(self.on_force, self.touch_fraction * contact_force))
+        return max(self.touch_floor, self.on_force)
 
     def contact_compliance(self, force: float) -> float:
         """The fingertip skin's compliance (m/N) at a contact force (N), at least 1 mN."""

@@ -128,9 +128,9 @@ class GraspActions:
         self._overtravel = overtravel
         self._grasp_force_scale = approach.grasp_force_scale
         self._min_grasp_force = approach.min_grasp_force
-        self.contact_forces = tuple(
+        self.contact_forces = tuple(max(approach.min_contact_force, (
             min(contact_force, default_contact_force(obj, max(float(f.E[2]), 1e-3), f.d))
-            if np.linalg.norm(np.asarray(f.d)[:2]) > 1e-9 else contact_force
+            if np.linalg.norm(np.asarray(f.d)[:2]) > 1e-9 else contact_force))
             for f in plan.fingers)
         self.grasp_forces = tuple(
             commanded_grasp_force(f.force, approach.grasp_force_scale, approach.min_grasp_force)

@@ -35,7 +35,7 @@ class SequenceOptions:
     approach_timeout_s: float = 5.0
     pregrasp_timeout_s: float = 12.0
     estimate_timeout_s: float = 0.5
-    retract_timeout_s: float = 3.0
+    retract_timeout_s: float = 6.0
     arm_compensation_timeout_s: float = 5.0
     grasp_timeout_s: float = 3.0
     lift_timeout_s: float = 5.0

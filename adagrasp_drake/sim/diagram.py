@@ -128,7 +128,8 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     obj = scene.object_model
     plan = grasp_plan_for(scene, scenario.sequence.approach_height_mm / 1000.0)
     c = scenario.controller
-    actions = GraspActions(plant, obj, plan, scene.X_WO_nominal, c.approach())
+    actions = GraspActions(plant, obj, plan, scene.X_WO_nominal,
+                           c.approach(scenario.tactile.held_force_floor()))
     sequence = scenario.sequence
     try:
         start = actions.start_arm(sequence.approach_height_mm / 1000.0)
@@ -151,16 +152,18 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     t = scenario.tactile
     sensor = builder.AddNamedSystem("tactile_sensor", TactileSensor(
         plant, scene.scene_graph, [scene.object_body], period=t.period_s,
-        noise=TactileNoise(t.location_sigma_mm / 1000.0, t.force_sigma_n, scenario.seed),
-        on_threshold=t.on_threshold_n, dead_fingers=faults.dead_sensor_fingers))
+        noise=TactileNoise(*t.sigmas()[:2], scenario.seed),
+        on_threshold=t.threshold(), dead_fingers=faults.dead_sensor_fingers))
     connect_tactile_sensor(builder, plant, sensor)
     truth = builder.AddNamedSystem("contact_truth", TactileSensor(
         plant, scene.scene_graph, [scene.object_body], period=LOG_PERIOD))
     connect_tactile_sensor(builder, plant, truth)
 
     strategy = Strategy.named(scenario.strategy)
+    # With force noise the controller declares no touch the sensor would not report.
+    touch_floor = t.threshold() if t.sigmas()[1] else 0.0
     controller = builder.AddNamedSystem("finger_controller", HybridFingerController(
-        plant, scene.hand, period=c.period_s, gains=c.gains(),
+        plant, scene.hand, period=c.period_s, gains=c.gains(touch_floor),
         impedance_only=not strategy.coordinated))
     stuck = {joint: open_hand[joint] for finger in faults.stuck_fingers
              for joint in hand.FingerNames(finger).actuated_joints}
@@ -170,7 +173,7 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
 
     estimator = builder.AddNamedSystem("pose_estimator", ContactPoseEstimator(
         plant, scene.arm, scene.hand, obj, scene.X_WO_nominal, period=ESTIMATOR_PERIOD,
-        encoder_noise=EncoderNoise(t.encoder_sigma_rad, scenario.seed)))
+        encoder_noise=EncoderNoise(t.sigmas()[2], scenario.seed)))
     builder.Connect(plant.get_state_output_port(scene.arm), estimator.GetInputPort("arm_state"))
     builder.Connect(plant.get_state_output_port(scene.hand), estimator.GetInputPort("hand_state"))
     for name in ("in_contact", "p_FC", "n_F"):

@@ -461,12 +461,14 @@ def largest_differences(golden: Trace, new: Trace) -> dict[str, tuple[float, str
 
 def scenario_for(experiment: str, strategy: str, scale: dict[str, float] | None = None):
     """The scenario of a golden trial, each dotted field of ``scale`` multiplied by its factor
-    (e.g. ``{"controller.stiffness_n_m": 1.1}``; a mutation)."""
+    (e.g. ``{"controller.stiffness_n_m": 1.1}``; a mutation). Golden trials run with the ideal
+    sensor: they pin the physics and the control; the noise has tests of its own."""
     from adagrasp_drake.paths import diagrams_dir
     from adagrasp_drake.sim.scenario import load_scenario
 
     scenario = load_scenario(diagrams_dir() / f"grasp_{experiment}.yaml")
     scenario.strategy = strategy
+    scenario.tactile.ideal = True
     for dotted, factor in (scale or {}).items():
         section, _, name = dotted.partition(".")
         owner = getattr(scenario, section, None)

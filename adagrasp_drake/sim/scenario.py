@@ -72,21 +72,26 @@ class ControllerOptions:
     min_grasp_force_n: float = FingerApproach.min_grasp_force
     grasp_time_s: float = ControlGains.grasp_time
 
-    def approach(self) -> FingerApproach:
-        """The :class:`FingerApproach` these options give (SI units)."""
+    def approach(self, force_floor: float = 0.0) -> FingerApproach:
+        """The :class:`FingerApproach` these options give (SI units); no finger holds less than
+        ``force_floor`` (N, :meth:`TactileOptions.held_force_floor`)."""
         return FingerApproach(contact_force=self.contact_force_n,
+                              min_contact_force=max(FingerApproach.min_contact_force,
+                                                    force_floor),
                               approach_speed=self.approach_speed_mm_s / 1000.0,
                               lead_speed=self.lead_speed_mm_s / 1000.0,
                               overtravel=self.overtravel_mm / 1000.0,
                               grasp_force_scale=self.grasp_force_scale,
                               min_grasp_force=self.min_grasp_force_n)
 
-    def gains(self) -> ControlGains:
-        """The :class:`ControlGains` these options give."""
+    def gains(self, touch_floor: float = 0.0) -> ControlGains:
+        """The :class:`ControlGains` these options give; ``touch_floor`` (N) is the lowest touch
+        threshold the sensor allows (:meth:`TactileOptions.threshold`)."""
         return ControlGains(stiffness=self.stiffness_n_m, damping=self.damping_ns_m,
                             mass=self.mass_kg, force_ki=self.force_ki_1_s,
                             on_force=self.on_force_n, off_force=self.off_force_n,
-                            debounce=self.debounce_samples, grasp_time=self.grasp_time_s)
+                            debounce=self.debounce_samples, grasp_time=self.grasp_time_s,
+                            touch_floor=touch_floor)
 
 
 @dataclass
@@ -95,15 +100,47 @@ class TactileOptions:
     joint-encoder noise the estimator's kinematics see.
 
     ``location_sigma_mm`` moves each reported contact point along the skin, ``force_sigma_n`` is
-    added to each reported force (a fingertip touching nothing reads zero); both are drawn from
-    a generator seeded by the scenario's ``seed`` and the sample's number, so a trial repeats
-    exactly."""
+    added to each reported force of a touching fingertip (a skin below its activation reads
+    zero), ``encoder_sigma_rad`` to each joint angle the estimator reads. Each is drawn from its
+    own stream, keyed by the scenario's ``seed`` and the sample's (or request's) number, so a
+    trial repeats exactly. The defaults are real hardware's: joint angles resolved to about
+    0.1 degree (0.0017 rad, the DLR Hand II's potentiometers), contact locations to a
+    millimetre, and a skin that detects 0.05 N (a capacitive fingertip skin's figure) read as
+    three force-noise sigmas above zero, so sigma 0.015 N. A touch is reported from
+    :meth:`threshold` on: ``on_threshold_n``, raised to three force sigmas where the noise
+    demands it; a finger's held contact force is at least three sigmas above that
+    (:meth:`held_force_floor`), so that its touch stays reported. ``ideal: true`` switches all
+    noise off (the golden trajectories run so)."""
 
     period_s: float = tactile.PERIOD
     on_threshold_n: float = tactile.ON_THRESHOLD
-    location_sigma_mm: float = 0.0
-    force_sigma_n: float = 0.0
-    encoder_sigma_rad: float = 0.0
+    location_sigma_mm: float = 1.0
+    force_sigma_n: float = 0.015
+    encoder_sigma_rad: float = 0.002
+    ideal: bool = False
+
+    def sigmas(self) -> tuple[float, float, float]:
+        """(location m, force N, encoder rad) noise sigmas in effect: zero when ``ideal``."""
+        if self.ideal:
+            return 0.0, 0.0, 0.0
+        return self.location_sigma_mm / 1000.0, self.force_sigma_n, self.encoder_sigma_rad
+
+    def threshold(self) -> float:
+        """The normal force (N) from which a touch is reported: ``on_threshold_n``, at least
+        :data:`TOUCH_SIGMAS` force sigmas (a noisy reading crosses it by chance under 0.2 % of
+        the samples)."""
+        return max(self.on_threshold_n, TOUCH_SIGMAS * self.sigmas()[1])
+
+    def held_force_floor(self) -> float:
+        """The smallest contact force (N) a touching finger may hold: :data:`TOUCH_SIGMAS`
+        force sigmas above :meth:`threshold` (0 for the ideal sensor)."""
+        sigma = self.sigmas()[1]
+        return self.threshold() + TOUCH_SIGMAS * sigma if sigma else 0.0
+
+
+TOUCH_SIGMAS = 3.0
+"""How many force-noise sigmas a touch threshold sits above zero, and a held contact force above
+the threshold."""
 
 
 @dataclass
@@ -210,7 +247,7 @@ _RANGES = {
     "tactile.period_s": (1e-4, 0.02, " s"),
     "tactile.on_threshold_n": (0.0, 5.0, " N"),
     "tactile.location_sigma_mm": (0.0, 20.0, " mm"),
-    "tactile.force_sigma_n": (0.0, 5.0, " N"),
+    "tactile.force_sigma_n": (0.0, 1.0, " N"),
     "tactile.encoder_sigma_rad": (0.0, 0.1, " rad"),
     "sequence.approach_height_mm": (0.0, 300.0, " mm"),
     "sequence.palm_speed_mm_s": (1.0, 500.0, " mm/s"),

@@ -40,6 +40,10 @@ class Latched:
         return self  # immutable: Drake's state copies need not duplicate it
 
 
+NOISE_STREAM = 2
+"""Key of the encoder noise's random stream (with the seed and the request number)."""
+
+
 @dataclass(frozen=True)
 class EncoderNoise:
     """Gaussian joint-encoder noise (rad) for the kinematics of the contact points, seeded."""
@@ -106,7 +110,7 @@ class ContactPoseEstimator(LeafSystem):
             return
         n_arm = self._kinematics.num_arm_positions
         n_hand = self._kinematics.num_hand_positions
-        rng = np.random.default_rng([self._noise.seed, request.request_id])
+        rng = np.random.default_rng([self._noise.seed, NOISE_STREAM, request.request_id])
         contacts = world_contacts(
             self._kinematics,
             self._arm_port.Eval(context)[:n_arm], self._hand_port.Eval(context)[:n_hand],

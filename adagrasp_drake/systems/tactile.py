@@ -41,6 +41,10 @@ PERIOD = 0.002
 """The sensor's default sample period, s."""
 ON_THRESHOLD = 0.02
 """The default normal force from which a fingertip reports a touch, N."""
+NOISE_STREAM = 1
+"""Key of the tactile noise's random stream (with the seed and the sample number); the
+estimator's encoder noise has its own (:data:`adagrasp_drake.systems.pose_estimator.
+NOISE_STREAM`)."""
 
 
 @dataclass(frozen=True)
@@ -302,7 +306,7 @@ class TactileSensor(LeafSystem):
         poses = self._poses_port.Eval(context)
         X_WF = [poses[int(b)].multiply(X) for b, X in zip(self._tip_bodies, self._X_BF)]
         noisy = self._noise.location_sigma or self._noise.force_sigma
-        rng = np.random.default_rng([self._noise.seed, step]) if noisy else None
+        rng = np.random.default_rng([self._noise.seed, NOISE_STREAM, step]) if noisy else None
         reading = measure(self._contact_port.Eval(context), X_WF, self._kinds, self._noise, rng,
                           self._on_threshold)
         reading[self._dead] = 0.0
