@@ -73,3 +73,21 @@ def test_contacts_that_cannot_hold_the_weight_within_the_limit_give_no_forces():
     rest = remaining_grasp(heavy, plan.finger_names, lines, ("little",),
                            grasp_force_scale=SCALE, min_grasp_force=MINIMUM)
     assert rest.dq < 0.0 and rest.grasp_forces is None
+
+
+def test_no_finger_holds_less_than_the_noisy_sensor_needs_to_keep_reporting_its_touch():
+    from adagrasp_drake.sim.diagram import build_grasp_diagram
+    from adagrasp_drake.sim.scenario import Scenario
+
+    noisy = Scenario(object="sphere_d72")
+    ideal = Scenario(object="sphere_d72")
+    ideal.tactile.ideal = True
+    forces = {}
+    for name, scenario in (("noisy", noisy), ("ideal", ideal)):
+        forces[name] = build_grasp_diagram(scenario.validate()).actions.contact_forces
+    floor = noisy.tactile.held_force_floor()
+    assert floor == pytest.approx(0.09)
+    # a sphere has no tipping margin: without noise its fingers hold the 0.05 N minimum
+    assert min(forces["ideal"]) == pytest.approx(0.05)
+    assert min(forces["noisy"]) == pytest.approx(floor)
+    assert all(n >= i for n, i in zip(forces["noisy"], forces["ideal"]))

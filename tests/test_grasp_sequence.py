@@ -1061,6 +1061,15 @@ def test_a_finger_silent_after_the_finger_compensation_makes_the_arm_compensate(
     assert m.notes[-1] == "the fingers could not compensate: the arm moves by the estimate"
 
 
+def test_a_refused_estimate_in_an_escalation_moves_the_arm_by_the_last_estimate():
+    run = _silent_after_finger_compensation()
+    m = run.answer(3.5, estimate(valid=False, reason="needs at least 3 contacts, got 2"))
+    assert m.phase is Phase.RETRACT and m.next_phase is Phase.ARM_COMPENSATION
+    assert m.estimates == (SPHERE_FINGERS,)  # not counted twice
+    assert m.compensated == SPHERE_FINGERS.as_pose_error() and m.arm_moves == 1
+    assert "estimate refused: needs at least 3 contacts, got 2; the last estimate stands" in m.notes
+
+
 def test_with_the_arm_compensations_used_up_the_grasp_goes_on_without_the_silent_finger():
     run = _silent_after_finger_compensation(max_arm_compensations=0)
     m = run.memory

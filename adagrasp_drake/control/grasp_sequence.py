@@ -409,18 +409,23 @@ def _watch_lag(memory: Memory, m: Measurements, fingers, s: np.ndarray) -> Memor
 
 
 def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, rule) -> Memory:
-    """The estimate is in: compensate what the rule says, or grasp."""
+    """The estimate is in: compensate what the rule says, or grasp. A refused estimate grasps
+    as is, except in an escalation, where the arm moves by the last estimate made."""
     t = m.t
-    estimate = m.estimate
+    estimate, reused = m.estimate, False
     if not estimate.valid:
-        return _start_grasp(memory, t, actions, decisions=memory.decisions + ("none",),
-                            notes=memory.notes + (f"estimate refused: {estimate.reason}; "
-                                                  "grasping as is",))
+        if not (memory.escalating and memory.estimates):
+            return _start_grasp(memory, t, actions, decisions=memory.decisions + ("none",),
+                                notes=memory.notes + (f"estimate refused: {estimate.reason}; "
+                                                      "grasping as is",))
+        estimate, reused = memory.estimates[-1], True
     total = estimate.as_pose_error()
     residual = total.relative_to(memory.compensated)
     decision = decide(rule, residual, rotating=actions.obj.rotating)
-    estimates = memory.estimates + (estimate,)
-    notes = memory.notes + (f"estimate {len(estimates)}: {decision.action} ({decision.reason})",)
+    estimates = memory.estimates if reused else memory.estimates + (estimate,)
+    notes = memory.notes + ((f"estimate refused: {m.estimate.reason}; the last estimate stands",)
+                            if reused else
+                            (f"estimate {len(estimates)}: {decision.action} ({decision.reason})",))
     action = decision.action
     if memory.escalating:
         action = "arm"
