@@ -92,6 +92,7 @@ class FakeActions:
         self.replanned = tuple(replanned)
         self.ik_fails = ik_fails
         self.moves = []
+        self.clearances = []
         self.shakes = []
         self.residuals = []
         self.palm_errors = []
@@ -138,6 +139,10 @@ class FakeActions:
             raise ArmIKError("no arm configuration reaches the palm pose")
         self.moves.append((np.array(q_arm), X_WP, speed))
         return Motion(np.tile(np.asarray(q_arm) + 0.1, (3, 1)), X_WP, 2.0)
+
+    def move_over(self, q_arm, X_WP, speed, clearance):
+        self.clearances.append(clearance)
+        return self.move(q_arm, X_WP, speed)
 
     def hold(self, q_arm):
         self.holds.append(np.array(q_arm))

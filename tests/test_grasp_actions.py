@@ -11,6 +11,7 @@ from adagrasp_drake.grasp.forces import grasp_forces
 from adagrasp_drake.control.grasp_actions import commanded_grasp_force, remaining_grasp
 from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
 from adagrasp_drake.grasp.planning import grasp_quality, planned_grasp
+from adagrasp_drake.objects.pose import PoseError
 
 SCALE, MINIMUM = 1.5, 1.0
 
@@ -91,3 +92,27 @@ def test_no_finger_holds_less_than_the_noisy_sensor_needs_to_keep_reporting_its_
     assert min(forces["ideal"]) == pytest.approx(0.05)
     assert min(forces["noisy"]) == pytest.approx(floor)
     assert all(n >= i for n, i in zip(forces["noisy"], forces["ideal"]))
+
+
+def test_an_arm_compensation_lifts_the_open_hand_clear_before_it_moves_across():
+    from adagrasp_drake.control.grasp_actions import GraspActions
+    from adagrasp_drake.sim.diagram import build_grasp_diagram
+    from adagrasp_drake.sim.scenario import Scenario
+
+    grasp = build_grasp_diagram(Scenario(object="sphere_d72").validate())
+    actions: GraspActions = grasp.actions
+    start = actions.start_arm(0.0)
+    q0 = start.waypoints[0]
+    goal = actions.palm_pose(PoseError(0.02, -0.01, 0.0))
+    motion = actions.move_over(q0, goal, speed=0.06, clearance=0.05)
+    heights = np.array([actions._palm(q).translation() for q in motion.waypoints])
+    here = actions._palm(q0).translation()
+    # the palm first rises, then crosses at the raised height, then comes down to the goal
+    top = here[2] + 0.05
+    assert heights[:, 2].max() == pytest.approx(top, abs=1e-3)
+    crossing = heights[np.abs(heights[:, 2] - top) < 1e-3]
+    assert crossing[0][:2] == pytest.approx(here[:2], abs=1e-3)
+    assert crossing[-1][:2] == pytest.approx(goal.translation()[:2], abs=1e-3)
+    np.testing.assert_allclose(heights[-1], goal.translation(), atol=1e-3)
+    length = 0.05 + np.linalg.norm(goal.translation()[:2] - here[:2]) + 0.05
+    assert motion.duration == pytest.approx(length / 0.06, rel=1e-6)

@@ -379,6 +379,8 @@ def test_estimate_arm_retracts_then_moves_the_palm_with_the_estimate():
     np.testing.assert_array_equal(q, Q_START)
     np.testing.assert_allclose(X_WP.translation(), [0.5 + SPHERE_ARM.dx, 0.0, 0.3])
     assert speed == pytest.approx(OPTIONS.palm_speed_mm_s / 1000.0)
+    # over the object: up by the approach height first
+    assert run.actions.clearances == [pytest.approx(OPTIONS.approach_height_mm / 1000.0)]
     assert m.arm_goal.goal_id == 2 and m.arm_goal.min_duration == 2.0
     assert m.X_WP is X_WP
 

@@ -239,6 +239,26 @@ class GraspActions:
         waypoints = straight_palm_waypoints(self.plant, self._context, q_start, X_WP_goal)
         return Motion(waypoints[1:], X_WP_goal, float(distance / speed))
 
+    def move_over(self, q_arm, X_WP_goal: RigidTransform, speed: float,
+                  clearance: float) -> Motion:
+        """The palm up ``clearance`` (m, world z), across at that height and down to
+        ``X_WP_goal``, each leg straight, at a mean ``speed`` (m/s): the open hand lifts clear of
+        the object before it moves sideways (a straight move would sweep the fingers through
+        it). Raises :class:`~adagrasp_drake.robot.arm_ik.ArmIKError` if out of reach."""
+        X_start = self._palm(q_arm)
+        up = [0.0, 0.0, clearance]
+        path = [RigidTransform(X_start.rotation(), X_start.translation() + up),
+                RigidTransform(X_WP_goal.rotation(), X_WP_goal.translation() + up), X_WP_goal]
+        q_now = dict(zip(ARM_JOINTS, map(float, q_arm)))
+        legs, length, here = [], 0.0, X_start.translation()
+        for X in path:
+            waypoints = straight_palm_waypoints(self.plant, self._context, q_now, X)
+            legs.append(waypoints[1:])
+            q_now = dict(zip(ARM_JOINTS, waypoints[-1]))
+            length += float(np.linalg.norm(X.translation() - here))
+            here = X.translation()
+        return Motion(np.vstack(legs), X_WP_goal, length / speed)
+
     def hold(self, q_arm) -> Motion:
         """Stop where the arm joints ``q_arm`` (rad, 7, measured) are now."""
         q = np.asarray(q_arm, dtype=float).reshape(1, -1)

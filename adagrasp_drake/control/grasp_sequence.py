@@ -17,7 +17,8 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   compensation rule (:func:`adagrasp_drake.grasp.compensation.decide`) judges what is left of it
   after the compensations made so far: ``none`` grasps; ``fingers`` retracts and reaches again on
   replanned lines (``finger_compensation``); ``arm`` retracts, moves the palm with the estimated
-  object (``arm_compensation``) and pre-grasps again, at most ``max_arm_compensations`` times
+  object (``arm_compensation``: up by the approach height, across, down, so that the open hand
+  clears the object) and pre-grasps again, at most ``max_arm_compensations`` times
   (then the fingers compensate what is left). A planned finger that finds nothing is
   information, not a fault: when a finger compensation leaves a finger without contact, the
   error is beyond what the fingers reach, and the contacts of that pre-grasp give a new
@@ -285,8 +286,9 @@ def advance(memory: Memory, m: Measurements, actions, strategy: Strategy,
         elif phase is Phase.RETRACT:
             if _arrived(m, actions.open_tips(*memory.retracting)):
                 if memory.next_phase is Phase.ARM_COMPENSATION:
-                    motion = actions.move(m.arm_q, actions.palm_pose(memory.compensated),
-                                          options.palm_speed_mm_s / 1000.0)
+                    motion = actions.move_over(m.arm_q, actions.palm_pose(memory.compensated),
+                                               options.palm_speed_mm_s / 1000.0,
+                                               options.approach_height_mm / 1000.0)
                     return _enter(memory, Phase.ARM_COMPENSATION, t, **_arm(memory, motion))
                 return _enter(memory, Phase.FINGER_COMPENSATION, t,
                               hand_command=_hand(actions, memory, "reach"))
