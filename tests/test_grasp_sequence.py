@@ -1079,6 +1079,13 @@ def test_with_the_arm_compensations_used_up_the_grasp_goes_on_without_the_silent
     assert run.actions.remainders == [(REPLANNED, ("middle",))]
 
 
+def test_under_impedance_a_finger_pressing_the_object_is_not_taken_as_held_back():
+    run = Run("impedance")
+    run.to_pregrasp(1.0)
+    m = run.step(1.5, tracking_error=_lag(middle=0.01))
+    assert m.blocked == () and m.phase is Phase.PREGRASP
+
+
 def test_a_held_back_finger_does_not_make_the_arm_compensate():
     run = Run("adaptive")
     run.to_pregrasp()

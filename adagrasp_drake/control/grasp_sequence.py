@@ -348,7 +348,8 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     fingers = _planned(actions, memory)
     s = np.asarray(m.state_function, float)
     touching = int(sum(1 for i in fingers if s[i] == CONTACT))
-    memory = _watch_lag(memory, m, fingers, s)
+    if strategy.coordinated:  # without the state function a pressing finger is no fault
+        memory = _watch_lag(memory, m, fingers, s)
     if strategy.coordinated:
         memory = _stable(memory, tuple(int(s[i]) for i in fingers), t)
         complete = all(s[i] in (CONTACT, MISSED) for i in fingers)
