@@ -20,6 +20,7 @@ from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import ArmIKError
 from adagrasp_drake.grasp.compensation import decide, rule_for
 from adagrasp_drake.sensing.estimation import PoseErrorEstimate
+from adagrasp_drake.sensing.search import SweptPath
 from adagrasp_drake.control.finger_control import CONTACT, FREE, GRASP
 from adagrasp_drake.control.grasp_actions import RemainingGrasp
 from adagrasp_drake.objects.pose import PoseError
@@ -124,6 +125,11 @@ class FakeActions:
 
     def open_tips(self, lines, probe=False):
         return {f: np.array(OPEN[f]) for f, _ in self._entries(lines, probe)}
+
+    def swept_paths(self, lines, probe, fingers):
+        """A path from each of ``fingers``' line start to its end (radius 8 mm)."""
+        return tuple(SweptPath(l.start, l.end, 0.008, f) for f, l in self._entries(lines, probe)
+                     if f in fingers)
 
     def compensated_lines(self, residual):
         self.residuals.append(residual)

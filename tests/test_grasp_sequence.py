@@ -1125,3 +1125,70 @@ def test_impedance_never_leaves_a_finger_out():
     run.step(2.0, s=TWO_TOUCHED, p=run.at_ends())
     m = run.step(2.0 + OPTIONS.settle_s + 0.05, s=TWO_TOUCHED, p=run.at_ends())
     assert m.phase is Phase.GRASP and m.released == () and run.actions.remainders == []
+
+
+# --- the search when the contacts cannot determine the pose
+
+def _refused_with_search(dx, dy=0.0, dtheta=0.0):
+    return replace(estimate(valid=False, reason="needs at least 2 contacts, got 1"),
+                   search=PoseError(dx, dy, dtheta))
+
+
+def test_the_request_carries_the_swept_paths_of_the_fingers_that_missed():
+    run = Run("adaptive")
+    run.to_pregrasp()
+    m = run.settle(2.0, s=states(thumb=CONTACT, index=CONTACT, middle=MISSED))
+    assert m.phase is Phase.ESTIMATE
+    assert [p.finger for p in m.request.swept] == ["middle"]
+    run = Run("adaptive")
+    run.to_pregrasp()
+    assert run.settle(2.0).request.swept == ()
+
+
+def test_a_refused_estimate_with_a_search_pose_moves_the_arm_at_most_one_step_towards_it():
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, _refused_with_search(0.030, 0.0))
+    assert m.phase is Phase.RETRACT and m.next_phase is Phase.ARM_COMPENSATION
+    step = OPTIONS.max_search_step_mm / 1000.0
+    assert m.compensated.dx == pytest.approx(step) and m.compensated.dy == 0.0
+    assert m.searches == (m.compensated,) and m.arm_moves == 0 and m.estimates == ()
+    assert m.decisions == ("search",) and m.compensations == ("search",)
+    assert m.lines == run.actions.planned_lines
+    assert "search 1: the arm moves the hand by (15.0, 0.0) mm" in m.notes[-1]
+    run.step(2.5, p=run.at_open())
+    assert run.memory.phase is Phase.ARM_COMPENSATION
+    assert run.actions.palm_errors[-1] == m.compensated
+    run.step(4.0, **run.arm_settled())
+    m = run.settle(4.5)
+    assert m.phase is Phase.ESTIMATE
+    assert m.request == EstimateRequest(2, "all", PoseError(step, 0.0, 0.0))
+    # Now the contacts determine the pose: the rule decides on what is left of it.
+    m = run.answer(5.0, estimate(step + 0.001, 0.0))
+    assert m.phase is Phase.GRASP and m.decisions == ("search", "none")
+
+
+def test_the_search_stops_after_max_search_moves_and_when_the_hand_is_already_there():
+    run = Run(options=replace(OPTIONS, max_search_moves=1))
+    run.to_estimate()
+    run.answer(2.3, _refused_with_search(0.005, 0.004))
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    run.settle(4.5)
+    m = run.answer(5.0, _refused_with_search(0.012, 0.0))
+    assert m.phase is Phase.GRASP and m.decisions == ("search", "none")
+    assert "grasping as is" in m.notes[-1]
+    run = Run()
+    run.to_estimate()
+    m = run.answer(2.3, _refused_with_search(0.0006, 0.0, np.radians(0.5)))
+    assert m.phase is Phase.GRASP and m.decisions == ("none",) and m.searches == ()
+
+
+def test_a_non_rotating_body_searches_in_the_angle_stage_again():
+    run = Run(rotating=False)
+    run.to_estimate()
+    m = run.answer(2.3, _refused_with_search(0.004, 0.0, np.radians(8.0)))
+    assert m.compensated.dtheta == pytest.approx(np.radians(8.0)) and m.arm_moves == 0
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    assert run.settle(4.5).request.components == "angle"

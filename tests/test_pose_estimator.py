@@ -17,6 +17,7 @@ from adagrasp_drake.sim.actuation import (
     set_default_joint_positions,
 )
 from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig, add_scene
+from adagrasp_drake.sensing.search import SweptPath
 from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderNoise
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 
@@ -144,6 +145,50 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
     second = again.GetOutputPort("estimate").Eval(context2)
     # exact: the same seed and the same inputs through the same code in one process
     assert (second.dx, second.dy) == (first.dx, first.dy)
+
+
+def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_swept_paths(touched):
+    """One finger's contact alone (the others' flags cleared) cannot place the sphere: the
+    estimate is refused and carries the search pose, which puts that contact on the surface; a
+    swept path through where the sphere would then be moves the search pose off it."""
+    scene, estimator, live_context, _, _ = touched
+    obj = scene.object_model
+    valid = estimator.GetOutputPort("estimate").Eval(live_context)
+    assert valid.valid and valid.search is None
+    flags = np.array(estimator.GetInputPort("in_contact").Eval(live_context))
+    assert flags.sum() >= 3
+    only = np.zeros_like(flags)
+    only[np.flatnonzero(flags)[0]] = 1.0
+
+    def answer(swept):
+        system = ContactPoseEstimator(scene.plant, scene.arm, scene.hand, obj,
+                                      scene.X_WO_nominal)
+        context = system.CreateDefaultContext()
+        for name in ("arm_state", "hand_state", "p_FC", "n_F"):
+            system.GetInputPort(name).FixValue(
+                context, estimator.GetInputPort(name).Eval(live_context))
+        system.GetInputPort("in_contact").FixValue(context, only)
+        system.GetInputPort("request").FixValue(
+            context, AbstractValue.Make(EstimateRequest(1, swept=swept)))
+        Simulator(system, context).AdvanceTo(0.02)
+        latched = context.get_abstract_state(0).get_value()
+        return system.GetOutputPort("estimate").Eval(context), latched.contacts
+
+    refused, contacts = answer(())
+    assert not refused.valid and refused.search is not None
+    assert any(n.startswith("search pose") for n in refused.notes)
+    X_WO = scene.X_WO_nominal.multiply(refused.search.transform())
+    point = X_WO.inverse().multiply(contacts[0].point)
+    assert abs(obj.signed_distance(point)) < 5e-4
+    # A fingertip that swept straight through the sphere's centre there met nothing: the
+    # search pose must leave that path.
+    centre_N = refused.search.transform().multiply(np.asarray(obj.p_OCm))
+    path = SweptPath(centre_N - [0.0, 0.05, 0.0], centre_N + [0.0, 0.05, 0.0],
+                     hand.FINGERTIP_RADIUS)
+    moved, _ = answer((path,))
+    assert not moved.valid and moved.search is not None
+    shift = np.hypot(moved.search.dx - refused.search.dx, moved.search.dy - refused.search.dy)
+    assert shift > 0.02
 
 
 def test_bad_encoder_noise_is_rejected():

@@ -36,6 +36,7 @@ from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.grasp.planning import GraspPlan, grasp_quality, inside_a_face
 from adagrasp_drake.objects.pose import PoseError
 from adagrasp_drake.robot.joints import ARM_JOINTS
+from adagrasp_drake.sensing.search import SweptPath
 
 OPEN_FLEX = 0.03
 """How far the open hand's proximal and middle joints stay flexed from their lower limits, rad:
@@ -193,6 +194,18 @@ class GraspActions:
             E, d, _ = _base_line(X_BN, line)
             tips[finger] = E - hand.FINGERTIP_RADIUS * d
         return tips
+
+    def swept_paths(self, lines, probe: bool, fingers) -> tuple[SweptPath, ...]:
+        """Where the ``fingers`` (names) that went their whole line and the overtravel without
+        a touch swept their fingertips: each tip centre from its line's start to the overtravel
+        past the expected contact, in N_c (m), on ``lines`` (and the probe's, if ``probe``)."""
+        paths = []
+        for finger, line, *_ in self._commanded(lines, probe):
+            if finger in fingers:
+                d, tip = np.asarray(line.d, float), np.asarray(line.tip, float)
+                paths.append(SweptPath(tip - line.s * d, tip + self._overtravel * d,
+                                       hand.FINGERTIP_RADIUS, finger))
+        return tuple(paths)
 
     def compensated_lines(self, residual: PoseError) -> tuple[tuple, tuple[str, ...]]:
         """Approach lines replanned for the ``residual`` error in N_c (finger compensation);

@@ -23,6 +23,12 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   information, not a fault: when a finger compensation leaves a finger without contact, the
   error is beyond what the fingers reach, and the contacts of that pre-grasp give a new
   estimate by which the arm moves (while arm compensations remain).
+  When the contacts cannot determine the pose (too few, all on one face), the arm *searches*:
+  the estimator's search pose, the least motion that puts the contacts on the object's surface
+  and keeps it clear of the paths where fingers met nothing
+  (:mod:`~adagrasp_drake.sensing.search`), is where the hand goes (``arm_compensation``, at most
+  ``max_search_step_mm`` per move) before it pre-grasps again, at most ``max_search_moves``
+  times; then, or when the search pose is where the hand already is, it grasps as is.
 * ``retract``: the fingers go back to the open hand (clear of the object wherever it is).
 * ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s`` (the
   phase ends then if every finger grasps or has missed, else at its timeout). Under
@@ -74,6 +80,11 @@ STILL_RESOLUTION = 1e-4
 DROP_TIME = 0.1
 """Tactile contact lost this long in lift, hold or shake means the object dropped, s."""
 SHAKE_SPEED = 1.5
+MIN_SEARCH_SHIFT = 1e-3
+"""A search move shorter than this (m), and turning less than :data:`MIN_SEARCH_TURN`, is not
+made: the hand is already where the evidence says it should look."""
+MIN_SEARCH_TURN = float(np.radians(1.0))
+"""See :data:`MIN_SEARCH_SHIFT`, rad."""
 """Peak joint speed allowed in the shake, rad/s."""
 BLOCKED_LAG = 0.003
 """A finger without a touch whose measured fingertip lags its command by more than this is held
@@ -114,7 +125,8 @@ class Memory:
     (``retracting``); the planned fingers the last pre-grasp ended without contact (``silent``),
     those whose joints showed them held back without a touch (``blocked``), those left out of the
     grasp (``released``) and the grasp forces of the others (``grasp_forces``, one per plan
-    finger; empty: the planned ones); whether the estimate awaited follows a finger compensation
+    finger; empty: the planned ones); the poses the arm searched from (``searches``, each the
+    compensation it moved to); whether the estimate awaited follows a finger compensation
     that left fingers without contact (``escalating``: the arm compensates next); ``outcome``
     (the failure reason, or "" on success).
     """
@@ -144,6 +156,7 @@ class Memory:
     escalating: bool = False
     released: tuple = ()
     grasp_forces: tuple = ()
+    searches: tuple = ()
     outcome: str | None = None
     notes: tuple = field(default_factory=tuple)
 
@@ -373,26 +386,30 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     silent = tuple(f for f, line in zip(actions.fingers, memory.lines)
                    if line is not None and s[hand.FINGERS.index(f)] != CONTACT
                    ) if strategy.adaptive else ()
+    missed = tuple(hand.FINGERS[i] for i in fingers
+                   if s[i] == MISSED and hand.FINGERS[i] not in memory.blocked)
+    swept = actions.swept_paths(memory.lines, memory.probing, missed) if strategy.adaptive else ()
     if strategy.adaptive and memory.phase is Phase.PREGRASP:
-        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory), notes=notes,
-                      silent=silent)
+        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
+                      notes=notes, silent=silent)
     unexplained = [f for f in silent if f not in memory.blocked]
     if unexplained and memory.arm_moves < options.max_arm_compensations:
         # The replanned lines found nothing for these fingers: the error is beyond what the
         # fingers reach, so estimate again from this pre-grasp's contacts and move the arm.
         notes += (f"{', '.join(unexplained)} found no contact after the finger compensation: "
                   "estimating again, for the arm",)
-        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory), notes=notes,
-                      silent=silent, escalating=True)
+        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
+                      notes=notes, silent=silent, escalating=True)
     return _start_grasp(memory, t, actions, notes=notes, silent=silent)
 
 
-def _request(actions, memory: Memory) -> EstimateRequest:
-    """The next estimate request: rotating bodies everything; others Δθ first, then (after the
-    arm has turned) Δx, Δy."""
+def _request(actions, memory: Memory, swept=()) -> EstimateRequest:
+    """The next estimate request, with the ``swept`` paths of the fingers that met nothing:
+    rotating bodies everything; others Δθ first, then (after the arm has turned) Δx, Δy."""
     components = ("all" if actions.obj.rotating else
                   "angle" if memory.arm_moves == 0 else "position")
-    return EstimateRequest(memory.request.request_id + 1, components, memory.compensated)
+    return EstimateRequest(memory.request.request_id + 1, components, memory.compensated,
+                           tuple(swept))
 
 
 def _watch_lag(memory: Memory, m: Measurements, fingers, s: np.ndarray) -> Memory:
@@ -412,11 +429,15 @@ def _watch_lag(memory: Memory, m: Measurements, fingers, s: np.ndarray) -> Memor
 
 
 def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, rule) -> Memory:
-    """The estimate is in: compensate what the rule says, or grasp. A refused estimate grasps
-    as is, except in an escalation, where the arm moves by the last estimate made."""
+    """The estimate is in: compensate what the rule says, or grasp. A refused estimate sends
+    the arm searching while searches remain; else, in an escalation, the arm moves by the last
+    estimate made, and otherwise the hand grasps as is."""
     t = m.t
     estimate, reused = m.estimate, False
     if not estimate.valid:
+        searching = _search(memory, m, actions, options)
+        if searching is not None:
+            return searching
         if not (memory.escalating and memory.estimates):
             return _start_grasp(memory, t, actions, decisions=memory.decisions + ("none",),
                                 notes=memory.notes + (f"estimate refused: {estimate.reason}; "
@@ -456,6 +477,32 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
                      "finger compensation found reachable targets for fewer than two fingers")
     return _enter(memory, Phase.RETRACT, t, **common, next_phase=Phase.FINGER_COMPENSATION,
                   compensations=memory.compensations + ("finger",), probing=False, lines=lines,
+                  hand_command=_hand(actions, memory, "retract"))
+
+
+def _search(memory: Memory, m: Measurements, actions, options: SequenceOptions
+            ) -> Memory | None:
+    """The memory retracting for a search move towards the refused estimate's search pose
+    (at most ``max_search_step_mm``), or None when it has none, the searches are used up or the
+    move would be too small to tell anything new."""
+    target = m.estimate.search
+    if target is None or len(memory.searches) >= options.max_search_moves:
+        return None
+    step = target.relative_to(memory.compensated)
+    scale = min(1.0, options.max_search_step_mm / 1000.0 / max(step.shift, 1e-12))
+    step = PoseError(scale * step.dx, scale * step.dy, scale * step.dtheta)
+    if step.shift < MIN_SEARCH_SHIFT and abs(step.dtheta) < MIN_SEARCH_TURN:
+        return None
+    goal = memory.compensated.then(step)
+    note = (f"estimate refused: {m.estimate.reason}; search {len(memory.searches) + 1}: the arm "
+            f"moves the hand by ({1000 * step.dx:.1f}, {1000 * step.dy:.1f}) mm, "
+            f"{np.degrees(step.dtheta):.1f} deg towards the search pose")
+    return _enter(memory, Phase.RETRACT, m.t, next_phase=Phase.ARM_COMPENSATION,
+                  notes=memory.notes + (note,), decisions=memory.decisions + ("search",),
+                  compensations=memory.compensations + ("search",),
+                  searches=memory.searches + (goal,), retracting=(memory.lines, memory.probing),
+                  lines=actions.planned_lines, probing=actions.probe is not None,
+                  compensated=goal, escalating=False,
                   hand_command=_hand(actions, memory, "retract"))
 
 

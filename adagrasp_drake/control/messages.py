@@ -82,12 +82,15 @@ class EstimateRequest:
     nothing); ``components`` is one of :data:`~adagrasp_drake.sensing.estimation.COMPONENTS`
     (``"all"``, or the paper's two stages ``"angle"`` then ``"position"``); ``compensated`` is the
     error the arm has already compensated (m, rad), so that the fit starts from, and the position
-    stage holds the angle of, the pose the strategy now believes in.
+    stage holds the angle of, the pose the strategy now believes in; ``swept`` holds the
+    :class:`~adagrasp_drake.sensing.search.SweptPath` of each finger that went its whole line
+    without a touch (in the believed frame N_c), where the object is not.
     """
 
     request_id: int = 0
     components: str = "all"
     compensated: PoseError = PoseError()
+    swept: tuple = ()
 
     def __post_init__(self):
         if self.components not in COMPONENTS:

@@ -17,6 +17,8 @@ class SequenceOptions:
     sideways and back at a mean ``shake_speed_mm_s``; the object must stay in the hand.
     ``settle_s``: how long every finger's state must stay unchanged before the pre-grasp counts
     as complete. ``max_arm_compensations`` bounds the move-the-arm-and-grasp-again loop.
+    When the contacts cannot determine the pose, the arm searches: it moves the hand towards the
+    search pose, at most ``max_search_step_mm`` per move, at most ``max_search_moves`` times.
     ``max_pregrasp_push_mm`` is the judge's, not the supervisor's: a trial whose object moved
     further than this before the grasp fails with ``pushed`` (3 mm, the estimation accuracy the
     paper reports: a larger push leaves the estimate stale).
@@ -31,6 +33,8 @@ class SequenceOptions:
     settle_s: float = 0.1
     grasp_settle_s: float = 0.5
     max_arm_compensations: int = 2
+    max_search_moves: int = 2
+    max_search_step_mm: float = 15.0
     max_pregrasp_push_mm: float = 3.0
     approach_timeout_s: float = 5.0
     pregrasp_timeout_s: float = 12.0

@@ -118,7 +118,10 @@ class PoseErrorEstimate:
     False with a ``reason`` when the contacts cannot give the requested components; then every
     number is 0. ``undetermined`` names components (``"dx"``, ``"dy"``, ``"dtheta"``) or directions
     the contacts cannot see; an undetermined component is reported as 0. ``notes`` explain
-    rejections, ignored contacts and the like.
+    rejections, ignored contacts and the like. ``search`` (set by the pose estimator system on a
+    refused estimate; None otherwise) is the pose error to look from next: the least motion
+    agreeing with the contacts and the paths where fingers met nothing
+    (:mod:`~adagrasp_drake.sensing.search`).
     """
 
     dx: float
@@ -132,6 +135,7 @@ class PoseErrorEstimate:
     undetermined: tuple[str, ...] = ()
     ignored: tuple[int, ...] = ()
     notes: tuple[str, ...] = ()
+    search: PoseError | None = None
 
     def as_pose_error(self) -> PoseError:
         """The estimate as the project's :class:`~adagrasp_drake.objects.pose.PoseError`

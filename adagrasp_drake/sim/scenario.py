@@ -258,6 +258,8 @@ _RANGES = {
     "sequence.settle_s": (0.0, 5.0, " s"),
     "sequence.grasp_settle_s": (0.0, 10.0, " s"),
     "sequence.max_arm_compensations": (0, 5, ""),
+    "sequence.max_search_moves": (0, 5, ""),
+    "sequence.max_search_step_mm": (1.0, 50.0, " mm"),
     "sequence.max_pregrasp_push_mm": (0.1, 1000.0, " mm"),
     "faults.friction_scale": (0.05, 1.0, ""),
     "faults.mass_scale": (1.0, 20.0, ""),

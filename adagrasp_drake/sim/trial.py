@@ -98,9 +98,12 @@ class TrialLog:
 class TrialResult:
     """The judged outcome of one trial (see the module docstring); lengths in mm, angles in deg
     as in the JSON. ``estimated_error`` is the last estimate, ``estimates`` all of them (each
-    relative to the nominal pose), ``decisions`` the compensation rule's answers in turn
-    ("none", "fingers", "arm"), ``compensation`` the highest level used, ``manifest`` what ran
-    the trial (:func:`~adagrasp_drake.manifest.run_manifest`, with the trial's identity)."""
+    relative to the nominal pose), ``decisions`` the supervisor's answers to them in turn
+    ("none", "fingers", "arm", or "search" for a refused estimate that sent the arm searching),
+    ``searches`` the compensations the arm searched from (relative to the nominal pose),
+    ``compensation`` the highest level used (a search move counts as the arm's), ``manifest``
+    what ran the trial (:func:`~adagrasp_drake.manifest.run_manifest`, with the trial's
+    identity)."""
 
     object: str
     strategy: str
@@ -120,6 +123,7 @@ class TrialResult:
     palm_contact: bool
     sim_time_s: float
     wall_time_s: float
+    searches: list[dict] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     manifest: dict = field(default_factory=dict)
 
@@ -134,7 +138,7 @@ class TrialResult:
             "object": self.object, "strategy": self.strategy, "seed": self.seed,
             "true_error": self.true_error, "estimated_error": self.estimated_error,
             "compensation": self.compensation, "estimates": self.estimates,
-            "decisions": self.decisions, "success": self.success,
+            "decisions": self.decisions, "searches": self.searches, "success": self.success,
             "failure_reason": self.failure_reason, "final_dq": self.final_dq,
             "fingers_in_contact": self.fingers_in_contact,
             "object_lift_mm": self.object_lift_mm,
@@ -159,11 +163,11 @@ def _finite_or_null(value):
 
 def time_limit(scenario: Scenario) -> float:
     """Upper bound of a trial's simulated time, s: every phase to its timeout, each pre-grasp
-    loop as often as the arm may compensate (plus a finger compensation)."""
+    loop as often as the arm may compensate and search (plus a finger compensation)."""
     s = scenario.sequence
     loop = (s.pregrasp_timeout_s + s.estimate_timeout_s + s.retract_timeout_s
             + s.arm_compensation_timeout_s)
-    return (s.approach_timeout_s + loop * (s.max_arm_compensations + 2)
+    return (s.approach_timeout_s + loop * (s.max_arm_compensations + s.max_search_moves + 2)
             + s.grasp_timeout_s + 2 * s.lift_timeout_s + s.hold_s + s.shake_timeout_s
             + TIME_MARGIN)
 
@@ -408,7 +412,7 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
             and not isinstance(obj, objects.Sphere)):
         reason = "tipped"  # a sphere rolls: its turn is no tipping
     estimate = memory.estimates[-1] if memory.estimates else None
-    compensation = ("arm" if "arm" in memory.compensations else
+    compensation = ("arm" if {"arm", "search"} & set(memory.compensations) else
                     "finger" if "finger" in memory.compensations else "none")
     error = grasp.scene.pose_error
     return TrialResult(
@@ -418,7 +422,9 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
             estimate.dx, estimate.dy, estimate.dtheta, estimate.undetermined),
         compensation=compensation,
         estimates=[_error_json(e.dx, e.dy, e.dtheta, e.undetermined) for e in memory.estimates],
-        decisions=list(memory.decisions), success=reason is None, failure_reason=reason,
+        decisions=list(memory.decisions),
+        searches=[_error_json(e.dx, e.dy, e.dtheta) for e in memory.searches],
+        success=reason is None, failure_reason=reason,
         final_dq=None if dq is None else round(dq, 6), fingers_in_contact=fingers,
         object_lift_mm=round(lift * 1000.0, 2), pregrasp_object_shift_mm=round(shift * 1000, 2),
         phases=[{"name": p.value, "start": round(a, 3), "end": round(b, 3)}

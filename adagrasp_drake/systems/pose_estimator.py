@@ -8,7 +8,9 @@ fingertips' contacts through the measured joint angles
 (:mod:`adagrasp_drake.sensing.contact_kinematics`), fits the pose error relative to
 ``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds
 the result, expressed again relative to the nominal pose (``c`` then the fit), until the next
-request.
+request. When the contacts cannot determine the pose, the refused estimate carries the search
+pose (:func:`adagrasp_drake.sensing.search.search_pose`, from the contacts and the request's
+swept paths, relative to the nominal pose too) for the supervisor to look from next.
 Only joint and tactile measurements enter; the object's true pose is never an input.
 """
 
@@ -25,6 +27,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest
 from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, world_contacts
 from adagrasp_drake.sensing.estimation import Contact, PoseErrorEstimate, estimate_pose_error
+from adagrasp_drake.sensing.search import search_pose
 from adagrasp_drake.objects import ObjectModel
 
 
@@ -117,12 +120,19 @@ class ContactPoseEstimator(LeafSystem):
             self._in_contact_port.Eval(context), self._p_port.Eval(context),
             self._n_port.Eval(context), encoder_sigma=self._noise.sigma, rng=rng)
         base = request.compensated
-        estimate = estimate_pose_error(self._object,
-                                       self._X_WO_nominal.multiply(base.transform()), contacts,
+        X_WN = self._X_WO_nominal.multiply(base.transform())
+        estimate = estimate_pose_error(self._object, X_WN, contacts,
                                        components=request.components)
         if estimate.valid:
             total = base.then(estimate.as_pose_error())
             estimate = replace(estimate, dx=total.dx, dy=total.dy, dtheta=total.dtheta)
+        elif contacts or request.swept:
+            points = X_WN.inverse().multiply(
+                np.reshape([c.point for c in contacts], (-1, 3)).T).T
+            found = search_pose(self._object, points, tuple(request.swept),
+                                turn=request.components != "position")
+            estimate = replace(estimate, search=base.then(found.error),
+                               notes=estimate.notes + (found.describe(),))
         state.get_mutable_abstract_state(self._latched).set_value(
             Latched(request.request_id, tuple(contacts), estimate))
 
