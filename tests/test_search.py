@@ -14,7 +14,7 @@ from adagrasp_drake.grasp.planning import planned_grasp
 from adagrasp_drake.objects.pose import PoseError
 from adagrasp_drake.robot import hand
 from adagrasp_drake.sensing.estimation import estimate_pose_error
-from adagrasp_drake.sensing.search import CLEARANCE, SweptPath, search_pose
+from adagrasp_drake.sensing.search import CLEARANCE, SweptPath, observe_lines, search_pose
 
 OVERTRAVEL = 0.030
 
@@ -26,24 +26,9 @@ def _in_object(obj, error: PoseError, points) -> np.ndarray:
 
 
 def observe(obj, plan, true: PoseError):
-    """What a pre-grasp along the planned lines sees of ``obj`` moved by ``true``: the first
-    surface point each fingertip meets within its line and the overtravel, and the swept path of
-    each finger that meets nothing."""
+    """The evidence of a pre-grasp along the planned lines, the object moved by ``true``."""
     lines = GraspSimulator(obj, plan, overtravel=OVERTRAVEL).lines
-    r = hand.FINGERTIP_RADIUS
-    X_ON = true.transform().inverse()
-    points, paths = [], []
-    for finger, line in zip(plan.finger_names, lines):
-        d, tip = np.asarray(line.d), np.asarray(line.tip)
-        start, end = tip - line.s * d, tip + OVERTRAVEL * d
-        centres = start + np.linspace(0.0, 1.0, 2000)[:, None] * (end - start)
-        hit = np.flatnonzero(obj.signed_distance(X_ON.multiply(centres.T).T) <= r)
-        if len(hit):
-            surface, _ = obj.closest_surface_point(X_ON.multiply(centres[hit[0]]))
-            points.append(true.transform().multiply(surface))
-        else:
-            paths.append(SweptPath(start, end, r, finger))
-    return np.reshape(points, (-1, 3)), tuple(paths)
+    return observe_lines(obj, lines, plan.finger_names, true, OVERTRAVEL, hand.FINGERTIP_RADIUS)
 
 
 def test_one_contact_and_a_miss_on_a_sphere_place_it_on_the_contact_and_off_the_path():

@@ -139,3 +139,26 @@ def _starts(free: tuple[int, ...]) -> list[np.ndarray]:
             starts.append(np.array([START_SHIFT * math.cos(a), START_SHIFT * math.sin(a),
                                     turn][:len(free)]))
     return starts
+
+
+def observe_lines(obj: ObjectModel, lines, fingers, true: PoseError, overtravel: float,
+                  radius: float) -> tuple[np.ndarray, tuple[SweptPath, ...]]:
+    """What fingertips (spheres of ``radius``, m) moving along approach ``lines`` (N frame, one
+    per finger of ``fingers``) and ``overtravel`` (m) past them meet of ``obj`` moved by
+    ``true``: the first surface point each one touches ((n, 3), N, m; found on a 0.05 mm grid)
+    and the swept path of each that touches nothing. For synthetic evidence in tests and
+    benchmarks; the strategy itself only ever sees the sensors."""
+    X_ON = true.transform().inverse()
+    points, paths = [], []
+    for finger, line in zip(fingers, lines):
+        d, tip = np.asarray(line.d, float), np.asarray(line.tip, float)
+        start, end = tip - line.s * d, tip + overtravel * d
+        count = max(2, int(math.ceil(np.linalg.norm(end - start) / 5e-5)) + 1)
+        centres = start + np.linspace(0.0, 1.0, count)[:, None] * (end - start)
+        hit = np.flatnonzero(obj.signed_distance(X_ON.multiply(centres.T).T) <= radius)
+        if len(hit):
+            surface, _ = obj.closest_surface_point(X_ON.multiply(centres[hit[0]]))
+            points.append(true.transform().multiply(surface))
+        else:
+            paths.append(SweptPath(start, end, radius, finger))
+    return np.reshape(points, (-1, 3)), tuple(paths)
