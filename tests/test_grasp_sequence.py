@@ -948,7 +948,7 @@ def test_a_finger_that_ends_the_pregrasp_missed_is_left_out_if_the_others_hold()
     m = run.answer(2.3, SPHERE_NONE)
     assert m.phase is Phase.GRASP and m.outcome is None
     assert m.silent == m.released == ("middle",)
-    assert run.actions.remainders == [(PLANNED, ("middle",))]
+    assert set(run.actions.remainders) == {(PLANNED, ("middle",))}
     assert m.grasp_forces == (2.0, 2.0, 0.0)
     command = m.hand_command
     assert command.mode == "grasp" and command.grasp and command.released == ("middle",)
@@ -973,28 +973,40 @@ def test_a_finger_still_approaching_at_the_pregrasp_timeout_is_left_out_too():
     assert m.notes[-1].startswith("grasping without index")
 
 
-def test_fingers_without_contact_fail_the_grasp_with_missed_if_the_rest_lack_closure():
-    run = _silent_middle(remaining_dq=0.02)
+def _missed_throughout(s=TWO_TOUCHED, **actions):
+    """An adaptive run (no arm compensation allowed) whose planned fingers miss as ``s`` says
+    in the pre-grasp and again on the replanned lines; the estimate says "grasp as is"."""
+    run = Run("adaptive", actions=FakeActions(**actions),
+              options=replace(OPTIONS, max_arm_compensations=0))
+    run.to_pregrasp()
+    run.settle(2.0, s=s)
     m = run.answer(2.3, SPHERE_NONE)
+    # The misses overrule "grasp as is" when the other fingers alone do not hold the object.
+    assert m.phase is Phase.RETRACT and m.next_phase is Phase.FINGER_COMPENSATION
+    assert m.decisions == ("fingers",)
+    assert "found no contact and the other fingers alone do not hold" in m.notes[-1]
+    run.step(2.5, p=run.at_open())
+    assert run.memory.phase is Phase.FINGER_COMPENSATION
+    return run.settle(3.0, s=s)
+
+
+def test_fingers_without_contact_fail_the_grasp_with_missed_if_the_rest_lack_closure():
+    m = _missed_throughout(remaining_dq=0.02)
     assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert m.notes[-1] == ("middle never reported contact; the other fingers' expected contacts "
                            "give no force closure (dQ = 0.020)")
-    assert m.log[-1][0] is Phase.ESTIMATE
+    assert m.log[-1][0] is Phase.FINGER_COMPENSATION
 
 
 def test_a_single_finger_left_fails_naming_the_others():
-    run = Run("adaptive")
-    run.to_pregrasp()
-    run.settle(2.0, s=states(thumb=CONTACT, index=MISSED, middle=MISSED))
-    m = run.answer(2.3, SPHERE_NONE)
+    m = _missed_throughout(s=states(thumb=CONTACT, index=MISSED, middle=MISSED))
     assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert m.notes[-1].startswith("index, middle never reported contact")
     assert "dQ = inf" in m.notes[-1]
 
 
 def test_fingers_without_contact_fail_with_missed_if_no_forces_hold_the_object():
-    run = _silent_middle(remaining_holds=False)
-    m = run.answer(2.3, SPHERE_NONE)
+    m = _missed_throughout(remaining_holds=False)
     assert m.phase is Phase.FAILED and m.outcome == "missed"
     assert "no grasp forces within the fingertip limit" in m.notes[-1]
 

@@ -160,14 +160,14 @@ def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_sw
     only = np.zeros_like(flags)
     only[np.flatnonzero(flags)[0]] = 1.0
 
-    def answer(swept):
+    def answer(swept, flags=only):
         system = ContactPoseEstimator(scene.plant, scene.arm, scene.hand, obj,
                                       scene.X_WO_nominal)
         context = system.CreateDefaultContext()
         for name in ("arm_state", "hand_state", "p_FC", "n_F"):
             system.GetInputPort(name).FixValue(
                 context, estimator.GetInputPort(name).Eval(live_context))
-        system.GetInputPort("in_contact").FixValue(context, only)
+        system.GetInputPort("in_contact").FixValue(context, flags)
         system.GetInputPort("request").FixValue(
             context, AbstractValue.Make(EstimateRequest(1, swept=swept)))
         Simulator(system, context).AdvanceTo(0.02)
@@ -189,6 +189,9 @@ def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_sw
     assert not moved.valid and moved.search is not None
     shift = np.hypot(moved.search.dx - refused.search.dx, moved.search.dy - refused.search.dy)
     assert shift > 0.02
+    # Without a contact the misses alone only say where the sphere is not: no search pose.
+    blind, _ = answer((path,), np.zeros_like(flags))
+    assert not blind.valid and blind.search is None
 
 
 def test_bad_encoder_noise_is_rejected():

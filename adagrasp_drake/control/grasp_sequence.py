@@ -28,7 +28,10 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   and keeps it clear of the paths where fingers met nothing
   (:mod:`~adagrasp_drake.sensing.search`), is where the hand goes (``arm_compensation``, at most
   ``max_search_step_mm`` per move) before it pre-grasps again, at most ``max_search_moves``
-  times; then, or when the search pose is where the hand already is, it grasps as is.
+  times; then, or when the search pose is where the hand already is, it grasps as is. A rule
+  answer ``none`` is overruled to ``fingers`` when planned fingers found nothing (and were not
+  held back) and the others alone would not hold the object: the misses show an error the
+  rule's map did not expect.
 * ``retract``: the fingers go back to the open hand (clear of the object wherever it is).
 * ``grasp``: every finger presses with its grasp force ``F_g,i`` for ``grasp_settle_s`` (the
   phase ends then if every finger grasps or has missed, else at its timeout). Under
@@ -355,6 +358,12 @@ def _start_grasp(memory: Memory, t: float, actions, **changes) -> Memory:
     return _enter(memory, Phase.GRASP, t, hand_command=_hand(actions, memory, "grasp", grasp=True))
 
 
+def _holds(rest) -> bool:
+    """Whether the fingers left (a :class:`~adagrasp_drake.control.grasp_actions.
+    RemainingGrasp`) hold the object: force closure and grasp forces within the limit."""
+    return rest.dq < 0.0 and rest.grasp_forces is not None
+
+
 def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
               options: SequenceOptions) -> Memory:
     t = m.t
@@ -451,6 +460,14 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
                             if reused else
                             (f"estimate {len(estimates)}: {decision.action} ({decision.reason})",))
     action = decision.action
+    unexplained = [f for f in memory.silent if f not in memory.blocked]
+    if action == "none" and unexplained and not _holds(actions.remaining(memory.lines,
+                                                                          memory.silent)):
+        # The misses contradict "grasp as is": the estimated error is larger than the rule
+        # allows here, so the fingers go to where the estimate puts the object.
+        action = "fingers"
+        notes += (f"{', '.join(unexplained)} found no contact and the other fingers alone do "
+                  "not hold the object: the fingers compensate",)
     if memory.escalating:
         action = "arm"
         notes += ("the fingers could not compensate: the arm moves by the estimate",)
