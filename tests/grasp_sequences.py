@@ -64,10 +64,11 @@ finger only, not on its line, and is far from every line's start and end."""
 class Command(HandCommand):
     """A HandCommand that remembers how it was asked for."""
 
-    def __init__(self, mode, lines, grasp, probe, released=(), grasp_forces=None):
+    def __init__(self, mode, lines, grasp, probe, released=(), grasp_forces=None,
+                 refined=False):
         super().__init__()
         self.mode, self.lines, self.grasp, self.probe = mode, tuple(lines), grasp, probe
-        self.released, self.grasp_forces = tuple(released), grasp_forces
+        self.released, self.grasp_forces, self.refined = tuple(released), grasp_forces, refined
 
 
 @dataclass
@@ -99,8 +100,9 @@ class FakeActions:
         self.palm_errors = []
         self.holds = []
 
-    def command(self, mode, lines, *, grasp=False, probe="", released=(), grasp_forces=None):
-        return Command(mode, lines, grasp, probe, released, grasp_forces)
+    def command(self, mode, lines, *, grasp=False, probe="", released=(), grasp_forces=None,
+                refined=False):
+        return Command(mode, lines, grasp, probe, released, grasp_forces, refined)
 
     def remaining(self, lines, dropped):
         """``remaining_dq`` (inf for fewer than two fingers left) and, if ``remaining_holds``,
@@ -126,10 +128,11 @@ class FakeActions:
     def open_tips(self, lines, probe=False):
         return {f: np.array(OPEN[f]) for f, _ in self._entries(lines, probe)}
 
-    def swept_paths(self, lines, probe, fingers):
-        """A path from each of ``fingers``' line start to its end (radius 8 mm)."""
-        return tuple(SweptPath(l.start, l.end, 0.008, f) for f, l in self._entries(lines, probe)
-                     if f in fingers)
+    def swept_paths(self, lines, probe, fingers, refined=False):
+        """A path from each of ``fingers``' line start to its end (radius 8 mm; 4 mm on
+        ``refined`` lines, to tell them apart)."""
+        return tuple(SweptPath(l.start, l.end, 0.004 if refined else 0.008, f)
+                     for f, l in self._entries(lines, probe) if f in fingers)
 
     def compensated_lines(self, residual):
         self.residuals.append(residual)

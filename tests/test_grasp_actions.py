@@ -116,3 +116,56 @@ def test_an_arm_compensation_lifts_the_open_hand_clear_before_it_moves_across():
     np.testing.assert_allclose(heights[-1], goal.translation(), atol=1e-3)
     length = 0.05 + np.linalg.norm(goal.translation()[:2] - here[:2]) + 0.05
     assert motion.duration == pytest.approx(length / 0.06, rel=1e-6)
+
+
+def test_lines_aimed_by_an_estimate_count_a_miss_after_the_refined_overtravel():
+    from adagrasp_drake.sim.diagram import build_grasp_diagram
+    from adagrasp_drake.sim.scenario import Scenario
+
+    scenario = Scenario(object="sphere_d72")
+    scenario.controller.refined_overtravel_mm = 12.0
+    actions = build_grasp_diagram(scenario.validate()).actions
+    lines = actions.planned_lines
+    first = actions.command("reach", lines)
+    aimed = actions.command("reach", lines, refined=True)
+    finger = actions.fingers[0]
+    assert first[finger].overtravel == pytest.approx(0.030)
+    assert aimed[finger].overtravel == pytest.approx(0.012)
+    # the swept path of a miss ends the overtravel past the expected contact
+    (path,) = actions.swept_paths(lines, False, (finger,), refined=True)
+    line = lines[0]
+    assert path.end == pytest.approx(np.asarray(line.tip) + 0.012 * np.asarray(line.d))
+    assert path.start == pytest.approx(np.asarray(line.tip) - line.s * np.asarray(line.d))
+
+
+def test_synchronised_lead_speeds_bring_the_fingers_to_their_contacts_together():
+    from adagrasp_drake.control.grasp_actions import synchronised_lead_speeds
+
+    leads, lines = [0.050, 0.040, 0.030, 0.001], [0.010, 0.004, 0.030, 0.002]
+    v = synchronised_lead_speeds(leads, lines, 0.025, 0.008)
+    arrivals = [lead / s + line / 0.008 for lead, s, line in zip(leads, v, lines)]
+    # the slowest (50 mm lead + 10 mm line, or 30 + 30) sets the time; the others are slowed
+    slowest = max(0.050 / 0.025 + 0.010 / 0.008, 0.030 / 0.025 + 0.030 / 0.008)
+    assert max(v) <= 0.025 and min(v) >= 0.008
+    assert arrivals[:3] == pytest.approx([slowest] * 3)
+    # a lead too short to wait on is taken at the approach speed: that finger arrives early
+    assert v[3] == pytest.approx(0.008) and arrivals[3] < slowest
+
+
+def test_a_reach_command_slows_the_leads_of_the_fingers_nearer_their_contacts():
+    from adagrasp_drake.control.grasp_actions import OPEN_TIP
+    from adagrasp_drake.sim.diagram import build_grasp_diagram
+    from adagrasp_drake.sim.scenario import Scenario
+
+    actions = build_grasp_diagram(Scenario(object="sphere_d72").validate()).actions
+    command = actions.command("reach", actions.planned_lines)
+    times = []
+    for finger in actions.fingers:
+        c = command[finger]
+        I_c, E_c = c.tip_line
+        times.append(np.linalg.norm(I_c - OPEN_TIP) / c.lead_speed
+                     + np.linalg.norm(E_c - I_c) / c.speed)
+        assert c.speed <= c.lead_speed <= 0.025 + 1e-12
+    assert max(times) - min(times) < 1e-9
+    retract = actions.command("retract", actions.planned_lines)
+    assert all(retract[f].lead_speed == pytest.approx(0.025) for f in actions.fingers)

@@ -1204,3 +1204,24 @@ def test_a_non_rotating_body_searches_in_the_angle_stage_again():
     run.step(2.5, p=run.at_open())
     run.step(4.0, **run.arm_settled())
     assert run.settle(4.5).request.components == "angle"
+
+
+def test_only_lines_aimed_by_an_estimate_use_the_refined_overtravel():
+    run = Run()
+    assert not run.to_pregrasp().hand_command.refined
+    run.settle(2.0)
+    m = run.answer(2.3, SPHERE_FINGERS)
+    m = run.step(2.5, p=run.at_open())
+    assert m.phase is Phase.FINGER_COMPENSATION and m.hand_command.refined
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, SPHERE_ARM)
+    run.step(2.5, p=run.at_open())
+    m = run.step(4.0, **run.arm_settled())
+    assert m.phase is Phase.PREGRASP and m.hand_command.refined
+    run = Run()
+    run.to_estimate()
+    run.answer(2.3, _refused_with_search(0.010))
+    run.step(2.5, p=run.at_open())
+    m = run.step(4.0, **run.arm_settled())
+    assert m.phase is Phase.PREGRASP and not m.hand_command.refined

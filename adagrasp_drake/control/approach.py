@@ -23,7 +23,10 @@ class FingerApproach:
     paper's four experiments no more than 4 mm/s did and cut their simulated time by 10-25 %, see
     docs/method.md); ``lead_speed`` (m/s): from the open hand to the line's start and back in a
     retraction. ``overtravel`` (m): how far past the expected contact a finger goes before it counts
-    as missed. ``grasp_force_scale`` multiplies the planned grasp forces (which already hold twice
+    as missed; ``refined_overtravel`` (m) the same in a pre-grasp aimed by an estimate (after a
+    finger or arm compensation), whose error is a few millimetres, not the workspace's 20: a
+    shorter miss keeps the fingers that did touch from pressing a free object on for seconds.
+    ``grasp_force_scale`` multiplies the planned grasp forces (which already hold twice
     the weight), each then at least ``min_grasp_force`` (N).
     """
 
@@ -32,6 +35,7 @@ class FingerApproach:
     approach_speed: float = 0.008
     lead_speed: float = 0.025
     overtravel: float = 0.030
+    refined_overtravel: float = 0.010
     grasp_force_scale: float = 1.5
     min_grasp_force: float = 1.0
 

@@ -75,6 +75,21 @@ class RemainingGrasp:
     grasp_forces: tuple[float, ...] | None
 
 
+def synchronised_lead_speeds(leads, lines, lead_speed: float, speed: float) -> list[float]:
+    """Each finger's speed (m/s) on its lead leg (``leads``, m: from the open hand to its
+    line's start) so that the fingers, going on along their ``lines`` (m, to the expected
+    contact) at ``speed``, all reach their expected contacts when the slowest does at
+    ``lead_speed``; never slower than ``speed``. A finger that touches first holds its small
+    force alone until the others arrive, which pushes a free object (a sphere rolls): arriving
+    together keeps that time to what the pose error makes it."""
+    leads, lines = np.asarray(leads, float), np.asarray(lines, float)
+    on_line = lines / speed
+    arrival = float(np.max(leads / lead_speed + on_line))
+    spare = arrival - on_line
+    return [float(np.clip(lead / t, speed, lead_speed)) if t > 0 and lead > 0 else lead_speed
+            for lead, t in zip(leads, spare)]
+
+
 def commanded_grasp_force(force: float, scale: float, minimum: float) -> float:
     """A planned grasp force (N) as commanded: times ``scale``, at least ``minimum`` (N), at most
     the fingertip limit."""
@@ -127,6 +142,7 @@ class GraspActions:
         self._speed = approach.approach_speed
         self._lead_speed = approach.lead_speed
         self._overtravel = overtravel
+        self._refined_overtravel = approach.refined_overtravel
         self._grasp_force_scale = approach.grasp_force_scale
         self._min_grasp_force = approach.min_grasp_force
         self.contact_forces = tuple(max(approach.min_contact_force, (
@@ -162,25 +178,42 @@ class GraspActions:
         return [entry for entry in entries if entry[1] is not None]
 
     def command(self, mode: str, lines, *, grasp: bool = False, probe: str = "",
-                released=(), grasp_forces=None) -> HandCommand:
+                released=(), grasp_forces=None, refined: bool = False) -> HandCommand:
         """The hand command putting the plan's fingers in ``mode`` on ``lines`` (one per plan
         finger, N_c frame; None: that finger idles). ``retract`` goes back to the open hand at
         the lead speed; ``reach`` and ``grasp`` come to the lines' starts at the lead speed
         too; ``grasp`` adds the grasp forces (``grasp_forces``, one per plan finger, or the
         planned ones). ``probe`` is the probe finger's mode ("" : idle); the fingers in
-        ``released`` retract."""
-        commands = {}
+        ``released`` retract. ``refined``: the lines are aimed by an estimate, so a finger
+        counts as missed after the refined overtravel. In ``reach`` the fingers, which start
+        from the open hand, reach their expected contacts together
+        (:func:`synchronised_lead_speeds`)."""
+        entries = []
         for finger, line, X_BN, contact_force, grasp_force, is_probe in self._commanded(
                 lines, bool(probe), grasp_forces):
             finger_mode = probe if is_probe else "retract" if finger in released else mode
             E, d, I = _base_line(X_BN, line)
             if finger_mode == "retract":  # back to the open hand, clear of wherever the object is
                 I = OPEN_TIP + hand.FINGERTIP_RADIUS * d
+            entries.append((finger, finger_mode, E, d, I, contact_force,
+                            grasp_force if grasp and not is_probe else 0.0))
+        reaching = [k for k, entry in enumerate(entries) if entry[1] == "reach"]
+        lead_speeds = [self._lead_speed] * len(entries)
+        if mode == "reach" and reaching:
+            r = hand.FINGERTIP_RADIUS
+            leads = [float(np.linalg.norm(entries[k][4] - r * entries[k][3] - OPEN_TIP))
+                     for k in reaching]
+            paths = [float(np.linalg.norm(entries[k][2] - entries[k][4])) for k in reaching]
+            for k, v in zip(reaching, synchronised_lead_speeds(leads, paths, self._lead_speed,
+                                                               self._speed)):
+                lead_speeds[k] = v
+        commands = {}
+        for (finger, finger_mode, E, d, I, contact_force, grasp_force), lead in zip(
+                entries, lead_speeds):
             commands[finger] = FingerCommand(
-                finger_mode, E=E, d=d, I=I, contact_force=contact_force,
-                grasp_force=grasp_force if grasp and not is_probe else 0.0,
+                finger_mode, E=E, d=d, I=I, contact_force=contact_force, grasp_force=grasp_force,
                 speed=self._lead_speed if finger_mode == "retract" else self._speed,
-                lead_speed=self._lead_speed, overtravel=self._overtravel)
+                lead_speed=lead, overtravel=self.overtravel(refined))
         return HandCommand(commands)
 
     def open_tips(self, lines, probe: bool = False) -> dict[str, np.ndarray]:
@@ -195,15 +228,23 @@ class GraspActions:
             tips[finger] = E - hand.FINGERTIP_RADIUS * d
         return tips
 
-    def swept_paths(self, lines, probe: bool, fingers) -> tuple[SweptPath, ...]:
+    def overtravel(self, refined: bool = False) -> float:
+        """How far (m) past its expected contact a finger goes before it has missed, on lines
+        aimed by an estimate (``refined``) or not."""
+        return self._refined_overtravel if refined else self._overtravel
+
+    def swept_paths(self, lines, probe: bool, fingers, refined: bool = False
+                    ) -> tuple[SweptPath, ...]:
         """Where the ``fingers`` (names) that went their whole line and the overtravel without
         a touch swept their fingertips: each tip centre from its line's start to the overtravel
-        past the expected contact, in N_c (m), on ``lines`` (and the probe's, if ``probe``)."""
+        (:meth:`overtravel`) past the expected contact, in N_c (m), on ``lines`` (and the
+        probe's, if ``probe``)."""
+        overtravel = self.overtravel(refined)
         paths = []
         for finger, line, *_ in self._commanded(lines, probe):
             if finger in fingers:
                 d, tip = np.asarray(line.d, float), np.asarray(line.tip, float)
-                paths.append(SweptPath(tip - line.s * d, tip + self._overtravel * d,
+                paths.append(SweptPath(tip - line.s * d, tip + overtravel * d,
                                        hand.FINGERTIP_RADIUS, finger))
         return tuple(paths)
 

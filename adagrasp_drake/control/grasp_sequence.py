@@ -9,9 +9,12 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
 * ``pregrasp``: the fingers close from the open hand to the starts of their approach lines (at
   the lead speed) and on along them. Under the state-function strategies each
   finger stops on touch and holds a small force; the phase ends when every planned finger is in
-  contact or missed and has stayed so for ``settle_s``. Under ``impedance`` the fingers go to
-  their planned contacts and the phase ends when every commanded point has arrived, or has
-  stopped short (held back by the object) for ``settle_s``.
+  contact or missed and has stayed so for ``settle_s``. A finger has missed once it is the
+  overtravel past its expected contact: 30 mm in the first pre-grasp and after a search, the
+  refined 10 mm on lines aimed by an estimate (after a finger or arm compensation). Under
+  ``impedance`` the fingers go to their planned contacts and the phase ends when every
+  commanded point has arrived, or has stopped short (held back by the object) for
+  ``settle_s``.
 * ``estimate`` (adaptive only): the ContactPoseEstimator fits the pose error to the contacts
   (rotating bodies: Δx, Δy; others: first Δθ, then, after the arm has turned, Δx, Δy), and the
   compensation rule (:func:`adagrasp_drake.grasp.compensation.decide`) judges what is left of it
@@ -224,7 +227,15 @@ def _hand(actions, memory: Memory, mode: str, *, grasp: bool = False) -> HandCom
     probe = ({"reach": "reach", "retract": "retract", "grasp": "retract"}[mode]
              if memory.probing else "")
     return actions.command(mode, memory.lines, grasp=grasp, probe=probe,
-                           released=memory.released, grasp_forces=memory.grasp_forces)
+                           released=memory.released, grasp_forces=memory.grasp_forces,
+                           refined=_refined(memory))
+
+
+def _refined(memory: Memory) -> bool:
+    """Whether the lines are aimed by an estimate: the last compensation was the fingers' or
+    the arm's (not a search, and not the first pre-grasp), so a miss comes after the refined
+    overtravel."""
+    return bool(memory.compensations) and memory.compensations[-1] in ("finger", "arm")
 
 
 def _planned(actions, memory: Memory) -> list[int]:
@@ -397,7 +408,8 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
                    ) if strategy.adaptive else ()
     missed = tuple(hand.FINGERS[i] for i in fingers
                    if s[i] == MISSED and hand.FINGERS[i] not in memory.blocked)
-    swept = actions.swept_paths(memory.lines, memory.probing, missed) if strategy.adaptive else ()
+    swept = (actions.swept_paths(memory.lines, memory.probing, missed, _refined(memory))
+             if strategy.adaptive else ())
     if strategy.adaptive and memory.phase is Phase.PREGRASP:
         return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
                       notes=notes, silent=silent)

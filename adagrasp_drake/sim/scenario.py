@@ -68,6 +68,7 @@ class ControllerOptions:
     approach_speed_mm_s: float = FingerApproach.approach_speed * 1000.0
     lead_speed_mm_s: float = FingerApproach.lead_speed * 1000.0
     overtravel_mm: float = FingerApproach.overtravel * 1000.0
+    refined_overtravel_mm: float = FingerApproach.refined_overtravel * 1000.0
     grasp_force_scale: float = FingerApproach.grasp_force_scale
     min_grasp_force_n: float = FingerApproach.min_grasp_force
     grasp_time_s: float = ControlGains.grasp_time
@@ -81,6 +82,7 @@ class ControllerOptions:
                               approach_speed=self.approach_speed_mm_s / 1000.0,
                               lead_speed=self.lead_speed_mm_s / 1000.0,
                               overtravel=self.overtravel_mm / 1000.0,
+                              refined_overtravel=self.refined_overtravel_mm / 1000.0,
                               grasp_force_scale=self.grasp_force_scale,
                               min_grasp_force=self.min_grasp_force_n)
 
@@ -241,6 +243,7 @@ _RANGES = {
     "controller.approach_speed_mm_s": (0.5, 50.0, " mm/s"),
     "controller.lead_speed_mm_s": (0.5, 100.0, " mm/s"),
     "controller.overtravel_mm": (1.0, 50.0, " mm"),
+    "controller.refined_overtravel_mm": (1.0, 50.0, " mm"),
     "controller.grasp_force_scale": (0.1, 10.0, ""),
     "controller.min_grasp_force_n": (0.0, MAX_FINGERTIP_FORCE, " N"),
     "controller.grasp_time_s": (0.01, 5.0, " s"),
