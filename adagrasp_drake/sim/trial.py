@@ -162,12 +162,14 @@ def _finite_or_null(value):
 
 
 def time_limit(scenario: Scenario) -> float:
-    """Upper bound of a trial's simulated time, s: every phase to its timeout, each pre-grasp
-    loop as often as the arm may compensate and search (plus a finger compensation)."""
+    """Upper bound of a trial's simulated time, s: every phase to its timeout; a pre-grasp
+    loop (pre-grasp, estimate, retract, arm move) first and after every arm compensation and
+    search, each possibly followed by a finger compensation's loop."""
     s = scenario.sequence
     loop = (s.pregrasp_timeout_s + s.estimate_timeout_s + s.retract_timeout_s
             + s.arm_compensation_timeout_s)
-    return (s.approach_timeout_s + loop * (s.max_arm_compensations + s.max_search_moves + 2)
+    rounds = 1 + s.max_arm_compensations + s.max_search_moves
+    return (s.approach_timeout_s + loop * 2 * rounds
             + s.grasp_timeout_s + 2 * s.lift_timeout_s + s.hold_s + s.shake_timeout_s
             + TIME_MARGIN)
 
