@@ -11,7 +11,7 @@ finger's base frame B through the constant ``X_BN_c = (X_OP · X_PB)^-1``. SI un
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -73,6 +73,12 @@ class RemainingGrasp:
 
     dq: float
     grasp_forces: tuple[float, ...] | None
+
+    @property
+    def holds(self) -> bool:
+        """Whether these fingers hold the object: force closure and grasp forces within the
+        limit."""
+        return self.dq < 0.0 and self.grasp_forces is not None
 
 
 def synchronised_lead_speeds(leads, lines, lead_speed: float, speed: float) -> list[float]:
@@ -188,33 +194,35 @@ class GraspActions:
         counts as missed after the refined overtravel. In ``reach`` the fingers, which start
         from the open hand, reach their expected contacts together
         (:func:`synchronised_lead_speeds`)."""
-        entries = []
+        commands = {}
         for finger, line, X_BN, contact_force, grasp_force, is_probe in self._commanded(
                 lines, bool(probe), grasp_forces):
             finger_mode = probe if is_probe else "retract" if finger in released else mode
             E, d, I = _base_line(X_BN, line)
             if finger_mode == "retract":  # back to the open hand, clear of wherever the object is
                 I = OPEN_TIP + hand.FINGERTIP_RADIUS * d
-            entries.append((finger, finger_mode, E, d, I, contact_force,
-                            grasp_force if grasp and not is_probe else 0.0))
-        reaching = [k for k, entry in enumerate(entries) if entry[1] == "reach"]
-        lead_speeds = [self._lead_speed] * len(entries)
-        if mode == "reach" and reaching:
-            r = hand.FINGERTIP_RADIUS
-            leads = [float(np.linalg.norm(entries[k][4] - r * entries[k][3] - OPEN_TIP))
-                     for k in reaching]
-            paths = [float(np.linalg.norm(entries[k][2] - entries[k][4])) for k in reaching]
-            for k, v in zip(reaching, synchronised_lead_speeds(leads, paths, self._lead_speed,
-                                                               self._speed)):
-                lead_speeds[k] = v
-        commands = {}
-        for (finger, finger_mode, E, d, I, contact_force, grasp_force), lead in zip(
-                entries, lead_speeds):
             commands[finger] = FingerCommand(
-                finger_mode, E=E, d=d, I=I, contact_force=contact_force, grasp_force=grasp_force,
+                finger_mode, E=E, d=d, I=I, contact_force=contact_force,
+                grasp_force=grasp_force if grasp and not is_probe else 0.0,
                 speed=self._lead_speed if finger_mode == "retract" else self._speed,
-                lead_speed=lead, overtravel=self.overtravel(refined))
+                lead_speed=self._lead_speed, overtravel=self.overtravel(refined))
+        if mode == "reach":
+            commands = self._arriving_together(commands)
         return HandCommand(commands)
+
+    def _arriving_together(self, commands: dict) -> dict:
+        """``commands`` with the lead speeds of the reaching fingers (all from the open hand)
+        set by :func:`synchronised_lead_speeds`: lead legs from the open tip to each tip line's
+        start, lines as long as the command's."""
+        reaching = {f: c for f, c in commands.items() if c.mode == "reach"}
+        if not reaching:
+            return commands
+        speeds = synchronised_lead_speeds(
+            [float(np.linalg.norm(c.tip_line[0] - OPEN_TIP)) for c in reaching.values()],
+            [float(np.linalg.norm(c.E - c.I)) for c in reaching.values()], self._lead_speed,
+            self._speed)
+        return {**commands, **{f: replace(c, lead_speed=v)
+                               for (f, c), v in zip(reaching.items(), speeds)}}
 
     def open_tips(self, lines, probe: bool = False) -> dict[str, np.ndarray]:
         """Each commanded finger's tip centre in the open hand (where ``retract`` goes), B (m)."""

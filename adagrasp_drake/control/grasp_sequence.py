@@ -86,12 +86,12 @@ STILL_RESOLUTION = 1e-4
 DROP_TIME = 0.1
 """Tactile contact lost this long in lift, hold or shake means the object dropped, s."""
 SHAKE_SPEED = 1.5
+"""Peak joint speed allowed in the shake, rad/s."""
 MIN_SEARCH_SHIFT = 1e-3
 """A search move shorter than this (m), and turning less than :data:`MIN_SEARCH_TURN`, is not
 made: the hand is already where the evidence says it should look."""
 MIN_SEARCH_TURN = float(np.radians(1.0))
 """See :data:`MIN_SEARCH_SHIFT`, rad."""
-"""Peak joint speed allowed in the shake, rad/s."""
 BLOCKED_LAG = 0.003
 """A finger without a touch whose measured fingertip lags its command by more than this is held
 back (stuck, or pressing with a dead sensor), m: a free finger tracks within 0.2 mm, and a sensed
@@ -369,12 +369,6 @@ def _start_grasp(memory: Memory, t: float, actions, **changes) -> Memory:
     return _enter(memory, Phase.GRASP, t, hand_command=_hand(actions, memory, "grasp", grasp=True))
 
 
-def _holds(rest) -> bool:
-    """Whether the fingers left (a :class:`~adagrasp_drake.control.grasp_actions.
-    RemainingGrasp`) hold the object: force closure and grasp forces within the limit."""
-    return rest.dq < 0.0 and rest.grasp_forces is not None
-
-
 def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
               options: SequenceOptions) -> Memory:
     t = m.t
@@ -406,14 +400,13 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     silent = tuple(f for f, line in zip(actions.fingers, memory.lines)
                    if line is not None and s[hand.FINGERS.index(f)] != CONTACT
                    ) if strategy.adaptive else ()
-    missed = tuple(hand.FINGERS[i] for i in fingers
-                   if s[i] == MISSED and hand.FINGERS[i] not in memory.blocked)
+    missed = _unexplained(memory, [hand.FINGERS[i] for i in fingers if s[i] == MISSED])
     swept = (actions.swept_paths(memory.lines, memory.probing, missed, _refined(memory))
              if strategy.adaptive else ())
     if strategy.adaptive and memory.phase is Phase.PREGRASP:
         return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
                       notes=notes, silent=silent)
-    unexplained = [f for f in silent if f not in memory.blocked]
+    unexplained = _unexplained(memory, silent)
     if unexplained and memory.arm_moves < options.max_arm_compensations:
         # The replanned lines found nothing for these fingers: the error is beyond what the
         # fingers reach, so estimate again from this pre-grasp's contacts and move the arm.
@@ -422,6 +415,11 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
         return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
                       notes=notes, silent=silent, escalating=True)
     return _start_grasp(memory, t, actions, notes=notes, silent=silent)
+
+
+def _unexplained(memory: Memory, fingers) -> list[str]:
+    """The ``fingers`` (names) not seen held back: their silence is information, not a fault."""
+    return [f for f in fingers if f not in memory.blocked]
 
 
 def _request(actions, memory: Memory, swept=()) -> EstimateRequest:
@@ -472,9 +470,9 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
                             if reused else
                             (f"estimate {len(estimates)}: {decision.action} ({decision.reason})",))
     action = decision.action
-    unexplained = [f for f in memory.silent if f not in memory.blocked]
-    if action == "none" and unexplained and not _holds(actions.remaining(memory.lines,
-                                                                          memory.silent)):
+    unexplained = _unexplained(memory, memory.silent)
+    if action == "none" and unexplained and not actions.remaining(memory.lines,
+                                                                  memory.silent).holds:
         # The misses contradict "grasp as is": the estimated error is larger than the rule
         # allows here, so the fingers go to where the estimate puts the object.
         action = "fingers"
@@ -493,13 +491,8 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
     if action == "arm":
         # Undetermined components are reported as 0 relative to the pose believed so far, so
         # the arm moves by what was seen.
-        # The hand goes back to the plan relative to the object believed: the planned lines
-        # (after an escalation they were replanned ones) and the probe.
-        return _enter(memory, Phase.RETRACT, t, **common, next_phase=Phase.ARM_COMPENSATION,
-                      lines=actions.planned_lines, probing=actions.probe is not None,
-                      compensated=total, arm_moves=memory.arm_moves + 1,
-                      compensations=memory.compensations + ("arm",),
-                      hand_command=_hand(actions, memory, "retract"))
+        return _retract_for_arm(memory, t, actions, total, "arm", **common,
+                                arm_moves=memory.arm_moves + 1)
     lines, _ = actions.compensated_lines(residual)
     if sum(line is not None for line in lines) < 2:
         return _fail(memory, t, "no_reachable_targets",
@@ -526,12 +519,21 @@ def _search(memory: Memory, m: Measurements, actions, options: SequenceOptions
     note = (f"estimate refused: {m.estimate.reason}; search {len(memory.searches) + 1}: the arm "
             f"moves the hand by ({1000 * step.dx:.1f}, {1000 * step.dy:.1f}) mm, "
             f"{np.degrees(step.dtheta):.1f} deg towards the search pose")
-    return _enter(memory, Phase.RETRACT, m.t, next_phase=Phase.ARM_COMPENSATION,
-                  notes=memory.notes + (note,), decisions=memory.decisions + ("search",),
-                  compensations=memory.compensations + ("search",),
-                  searches=memory.searches + (goal,), retracting=(memory.lines, memory.probing),
+    return _retract_for_arm(memory, m.t, actions, goal, "search", notes=memory.notes + (note,),
+                            decisions=memory.decisions + ("search",),
+                            retracting=(memory.lines, memory.probing), escalating=False,
+                            searches=memory.searches + (goal,))
+
+
+def _retract_for_arm(memory: Memory, t: float, actions, goal: PoseError, kind: str,
+                     **changes) -> Memory:
+    """Retract, then move the arm to the compensation ``goal`` (a ``kind`` of compensation:
+    "arm" or "search"), with ``changes``. The hand goes back to the plan relative to the object
+    believed: the planned lines (after an escalation they were replanned ones) and the
+    probe."""
+    return _enter(memory, Phase.RETRACT, t, **changes, next_phase=Phase.ARM_COMPENSATION,
                   lines=actions.planned_lines, probing=actions.probe is not None,
-                  compensated=goal, escalating=False,
+                  compensated=goal, compensations=memory.compensations + (kind,),
                   hand_command=_hand(actions, memory, "retract"))
 
 

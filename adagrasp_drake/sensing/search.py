@@ -94,8 +94,9 @@ def search_pose(obj: ObjectModel, points: np.ndarray, paths: tuple[SweptPath, ..
     if len(points) == 0 and not paths:
         raise ValueError("search_pose needs at least one contact or swept path")
     free = (0, 1, 2) if turn and not obj.rotating else (0, 1)
-    samples = np.vstack([p.samples() for p in paths]) if paths else np.zeros((0, 3))
-    reach = np.concatenate([np.full(len(p.samples()), p.radius + CLEARANCE) for p in paths]
+    each = [p.samples() for p in paths]
+    samples = np.vstack(each) if paths else np.zeros((0, 3))
+    reach = np.concatenate([np.full(len(s), p.radius + CLEARANCE) for s, p in zip(each, paths)]
                            ) if paths else np.zeros(0)
     scale = np.array([1.0, 1.0, length_scale(obj)])[list(free)]
 
