@@ -2,7 +2,7 @@
 comparison is tight enough to see it (tests/test_grasp_trial.py shows it loose enough to pass the
 unchanged trials).
 
-Each run is the cylinder's impedance baseline stopped at :data:`UNTIL`, 3.5 s into its first
+Each run is the cylinder's impedance baseline stopped at :data:`UNTIL`, 2 s into its first
 pre-grasp (a prefix of the trial, compared with ``prefix=True``); the same prefix unchanged
 follows the golden trace.
 """
@@ -19,13 +19,13 @@ GOLDEN_DIR = Path(__file__).parent / "golden"
 EXPERIMENT = ("cylinder", "impedance")
 """Its pre-grasp presses each finger on the cylinder under the finger's impedance (the stiffness
 sets the force) and pushes the cylinder on the table (the friction resists)."""
-UNTIL = 4.5
-"""Where the runs stop, s (the pre-grasp starts at 1.01 s; the fingers, timed to arrive together,
-press from about 3 s; both mutations diverge in the index fingertip's position by 3.9 s)."""
+UNTIL = 3.0
+"""Where the runs stop, s (the pre-grasp starts at 1.01 s; both mutations diverge in the index
+finger by 2.2 s)."""
 
 MUTATIONS = {
     "finger stiffness x1.1": ({"controller.stiffness_n_m": 1.1}, {"normal_force", "tip_position"}),
-    "friction x0.9": ({"faults.friction_scale": 0.9}, {"normal_force", "tip_position"}),
+    "friction x0.9": ({"faults.friction_scale": 0.9}, {"normal_force"}),
 }
 """Scale of the scenario fields, and the signals the divergence is expected first in."""
 

@@ -169,3 +169,13 @@ def test_a_reach_command_slows_the_leads_of_the_fingers_nearer_their_contacts():
     assert max(times) - min(times) < 1e-9
     retract = actions.command("retract", actions.planned_lines)
     assert all(retract[f].lead_speed == pytest.approx(0.025) for f in actions.fingers)
+
+
+def test_the_impedance_baseline_keeps_its_plain_approach():
+    from adagrasp_drake.sim.diagram import build_grasp_diagram
+    from adagrasp_drake.sim.scenario import Scenario
+
+    actions = build_grasp_diagram(Scenario(object="sphere_d72",
+                                           strategy="impedance").validate()).actions
+    command = actions.command("reach", actions.planned_lines)
+    assert all(command[f].lead_speed == pytest.approx(0.025) for f in actions.fingers)

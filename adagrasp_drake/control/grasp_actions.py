@@ -131,11 +131,14 @@ class GraspActions:
     """The supervisor's toolkit for one planned grasp (see the module docstring).
 
     ``approach`` gives the fingers' forces, speeds and overtravel
-    (:class:`~adagrasp_drake.control.approach.FingerApproach`).
+    (:class:`~adagrasp_drake.control.approach.FingerApproach`); ``together``: reaching fingers
+    are timed to arrive together (the state-function strategies; the impedance baseline keeps
+    its plain approach).
     """
 
     def __init__(self, plant: MultibodyPlant, obj: ObjectModel, plan: GraspPlan,
-                 X_WO_nominal: RigidTransform, approach: FingerApproach = FingerApproach()):
+                 X_WO_nominal: RigidTransform, approach: FingerApproach = FingerApproach(),
+                 *, together: bool = True):
         contact_force, overtravel = approach.contact_force, approach.overtravel
         self.plant = plant
         self.obj = obj
@@ -149,6 +152,7 @@ class GraspActions:
         self._lead_speed = approach.lead_speed
         self._overtravel = overtravel
         self._refined_overtravel = approach.refined_overtravel
+        self._together = together
         self._grasp_force_scale = approach.grasp_force_scale
         self._min_grasp_force = approach.min_grasp_force
         self.contact_forces = tuple(max(approach.min_contact_force, (
@@ -193,7 +197,7 @@ class GraspActions:
         ``released`` retract. ``refined``: the lines are aimed by an estimate, so a finger
         counts as missed after the refined overtravel. In ``reach`` the fingers, which start
         from the open hand, reach their expected contacts together
-        (:func:`synchronised_lead_speeds`)."""
+        (:func:`synchronised_lead_speeds`) unless the actions were made with ``together=False``."""
         commands = {}
         for finger, line, X_BN, contact_force, grasp_force, is_probe in self._commanded(
                 lines, bool(probe), grasp_forces):
@@ -206,7 +210,7 @@ class GraspActions:
                 grasp_force=grasp_force if grasp and not is_probe else 0.0,
                 speed=self._lead_speed if finger_mode == "retract" else self._speed,
                 lead_speed=self._lead_speed, overtravel=self.overtravel(refined))
-        if mode == "reach":
+        if mode == "reach" and self._together:
             commands = self._arriving_together(commands)
         return HandCommand(commands)
 

@@ -129,7 +129,8 @@ def build_grasp_diagram(scenario: Scenario, *, meshcat=None) -> GraspDiagram:
     plan = grasp_plan_for(scene, scenario.sequence.approach_height_mm / 1000.0)
     c = scenario.controller
     actions = GraspActions(plant, obj, plan, scene.X_WO_nominal,
-                           c.approach(scenario.tactile.held_force_floor()))
+                           c.approach(scenario.tactile.held_force_floor()),
+                           together=Strategy.named(scenario.strategy).coordinated)
     sequence = scenario.sequence
     try:
         start = actions.start_arm(sequence.approach_height_mm / 1000.0)
