@@ -93,6 +93,29 @@ def test_a_perturbation_within_tolerance_is_accepted():
     assert compare(_trace(), new) is None
 
 
+def test_a_phase_tolerance_widens_that_phase_only():
+    wider = {"phases": {"pregrasp": {"normal_force": 10 * TOLERANCES["normal_force"]}}}
+    new = _trace()
+    new.signals["normal_force"][_row(new, 1.5), 2] += 3 * TOLERANCES["normal_force"]
+    assert compare(_trace(), new, tolerances=wider) is None
+    assert compare(_trace(), new).phase == "pregrasp"
+    new.signals["normal_force"][_row(new, 2.75), 2] += 3 * TOLERANCES["normal_force"]
+    found = compare(_trace(), new, tolerances=wider)
+    assert (found.phase, found.tolerance) == ("grasp", TOLERANCES["normal_force"])
+
+
+@pytest.mark.parametrize("trial", list(golden.PHASE_TOLERANCES))
+def test_each_phase_tolerance_names_a_phase_of_its_golden_file_and_only_widens(trial):
+    assert trial in golden.TRIALS
+    phases = {name for name, _, _ in golden.load(GOLDEN_DIR / golden.file_name(*trial)).phases}
+    for phase, wider in golden.PHASE_TOLERANCES[trial].items():
+        assert phase in phases
+        assert set(wider) <= set(golden.SAMPLED) - {"state_function"}
+        assert all(value > TOLERANCES[name] for name, value in wider.items())
+    assert golden.tolerances_for(*trial)["phases"] == golden.PHASE_TOLERANCES[trial]
+    assert golden.tolerances_for("sphere_finger", "adaptive") == {"phases": {}}
+
+
 def test_the_first_of_two_divergences_is_reported():
     new = _trace()
     new.signals["normal_force"][_row(new, 3.2), 0] += 1.0

@@ -145,11 +145,13 @@ def test_the_golden_trials_are_the_experiments_and_their_two_strategies():
 @pytest.mark.parametrize("name, strategy", golden.TRIALS)
 def test_the_trial_follows_its_golden_trajectory(request, name, strategy):
     """Object pose, fingertip positions and forces and state functions, phase by phase, within
-    golden.TOLERANCES of the committed trace (README, "Golden trajectories")."""
+    golden.TOLERANCES of the committed trace (wider in the phases of golden.PHASE_TOLERANCES;
+    README, "Golden trajectories")."""
     trials = request.getfixturevalue("adaptive_trials" if strategy == "adaptive"
                                      else "baseline_trials")
     path = GOLDEN_DIR / golden.file_name(name, strategy)
-    divergence = golden.compare(golden.load(path), trials[name][1])
+    divergence = golden.compare(golden.load(path), trials[name][1],
+                                tolerances=golden.tolerances_for(name, strategy))
     assert divergence is None, (
         f"{path.name}: {divergence}. Regenerate (`{golden.REGENERATE}`) only for an intended "
         f"change of physics, controller, strategy or model, and say so in the commit")

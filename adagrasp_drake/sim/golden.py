@@ -31,7 +31,9 @@ paths / with Drake 1.51.0 instead of 1.51.1 / with friction x0.9 (the smallest p
 * fingertip normal force: 0.0054 N / none / 0.044-9.9 N, tolerance 0.03 N;
 * phase start and state-function switch: 0 / 0 / up to 2.5 s, tolerance 25 ms.
 
-("none": below the files' float32 resolution.) Finger stiffness x1.1 is seen in the 4 trials
+("none": below the files' float32 resolution.) One phase of one trial amplifies rounding far
+beyond these (the block pushed in stick-slip by the impedance baseline) and carries wider
+tolerances of its own, :data:`PHASE_TOLERANCES`. Finger stiffness x1.1 is seen in the 4 trials
 where it acts (both ``sphere_arm`` ones, ``cylinder`` and ``block`` under ``impedance``: 0.1 to
 9.9 N); under force coordination the stiffness acts only in a touch's admittance response, and
 in the 4 other trials it moves nothing by more than 0.028 N and 2 µm: at most 5 times what
@@ -83,6 +85,29 @@ TOLERANCES = {
 distance), the object's orientation (rad, the angle between the two), each normal force (N),
 a phase's start and a state-function switch (s, after aligning on the phase). Calibrated: see
 the module docstring."""
+
+PHASE_TOLERANCES = {
+    ("block", "impedance"): {"pregrasp": {"object_position": 3e-4, "object_rotation": 0.012,
+                                          "tip_position": 3e-4, "normal_force": 0.4}},
+}
+"""Wider tolerances of the sampled signals in one phase of one golden trial, where its dynamics
+amplify rounding: (experiment, strategy) -> phase name -> signal -> tolerance.
+
+In the block's impedance baseline the thumb and ring push the block in stick-slip over the table
+(3.7-4.5 s of the pre-grasp), where a difference in the last bit grows by 1e8 in 0.2 s. On three
+narrower floating-point paths of NumPy and OpenBLAS the trace left its file there by up to
+0.086 mm (object), 4.0 mrad, 0.095 mm (tips) and 0.13 N, all of it within the pre-grasp; each
+tolerance here is about three times that. In this phase its samples cannot tell rounding from a
+10 % stiffness change (0.11 mm, 5.7 mrad, 0.14 mm, 0.27 N), which its phase starts show (0.12 s
+late; rounding moves them by 0); friction x0.9 leaves it by 4 mm and 1.8 N elsewhere. README,
+"Golden trajectories", gives the commands."""
+
+
+def tolerances_for(experiment: str, strategy: str) -> dict:
+    """The ``tolerances`` argument of :func:`compare` for one golden trial: its
+    :data:`PHASE_TOLERANCES` under the key ``"phases"`` (nothing else differs from
+    :data:`TOLERANCES`)."""
+    return {"phases": PHASE_TOLERANCES.get((experiment, strategy), {})}
 
 
 @dataclass
@@ -314,9 +339,11 @@ def _phase_at(trace: Trace, time: float) -> int:
 
 def compare(golden: Trace, new: Trace, *, tolerances: dict | None = None,
             prefix: bool = False) -> Divergence | None:
-    """None if ``new`` follows ``golden`` within ``tolerances`` (default :data:`TOLERANCES`),
-    else the earliest :class:`Divergence`. ``prefix``: ``new`` may stop before ``golden`` ends
-    (its last phase is then compared up to where it stops)."""
+    """None if ``new`` follows ``golden`` within ``tolerances`` (signal -> tolerance, overriding
+    :data:`TOLERANCES`; under ``"phases"``, phase name -> signal -> tolerance for the sampled
+    signals of the phases of that name, as :func:`tolerances_for` gives), else the earliest
+    :class:`Divergence`. ``prefix``: ``new`` may stop before ``golden`` ends (its last phase is
+    then compared up to where it stops)."""
     found = _divergences(golden, new, {**TOLERANCES, **(tolerances or {})}, prefix)
     return min(found, key=lambda d: d.time) if found else None
 
@@ -328,15 +355,16 @@ def _divergences(golden: Trace, new: Trace, tol: dict, prefix: bool) -> list[Div
         rows_g, rows_n = golden.phase_samples(j), new.phase_samples(j)
         m = min(len(rows_g), len(rows_n))
         rows_g, rows_n = rows_g[:m], rows_n[:m]
+        phase_tol = {**tol, **tol.get("phases", {}).get(golden.phases[j][0], {})}
         for signal, error in _errors(golden, new, rows_g, rows_n).items():
-            bad = np.argwhere(error > tol[signal])
+            bad = np.argwhere(error > phase_tol[signal])
             if len(bad):
                 k = int(bad[0][0])
                 finger = int(bad[0][1]) if error.ndim == 2 else None
                 found.append(Divergence(
                     signal, None if finger is None else hand.FINGERS[finger], golden.phases[j][0],
                     j, float(golden.t[rows_g[k]]), _value(golden, signal, rows_g[k], finger),
-                    _value(new, signal, rows_n[k], finger), tol[signal]))
+                    _value(new, signal, rows_n[k], finger), phase_tol[signal]))
     end = min(golden.end, new.end)
     for i in range(len(hand.FINGERS)):
         divergence = _switch_divergence(golden, new, i, end, tol["switch_time"], aligned)
@@ -552,7 +580,7 @@ def _main(args) -> int:
             Path(args.save).mkdir(parents=True, exist_ok=True)
             save(trace, Path(args.save) / file_name(experiment, strategy))
         largest = largest_differences(reference, trace)
-        divergence = compare(reference, trace)
+        divergence = compare(reference, trace, tolerances=tolerances_for(experiment, strategy))
         code |= divergence is not None
         figures[f"{experiment}/{strategy}"] = {
             "largest": largest, "divergence": None if divergence is None else str(divergence)}
@@ -560,6 +588,9 @@ def _main(args) -> int:
         for name, (value, finger, time) in largest.items():
             print(f"  {name:16s} {value:.3g} {UNITS[name]} (tolerance {TOLERANCES[name]:g})"
                   + (f" {finger}" if finger else "") + f" at {time:.2f} s")
+        for phase, wider in PHASE_TOLERANCES.get((experiment, strategy), {}).items():
+            print(f"  (in {phase}: " + ", ".join(f"{name} {value:g}" for name, value
+                                                 in wider.items()) + ")")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1))
     return int(code)
