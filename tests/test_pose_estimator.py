@@ -17,8 +17,9 @@ from adagrasp_drake.sim.actuation import (
     set_default_joint_positions,
 )
 from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig, add_scene
+from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, TouchReading, world_contacts
 from adagrasp_drake.sensing.search import SweptPath
-from adagrasp_drake.systems.pose_estimator import ContactPoseEstimator, EncoderNoise
+from adagrasp_drake.systems.pose_estimator import TOUCH_HOLD, ContactPoseEstimator, EncoderNoise
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 
 TOUCH_FINGERS = ("thumb", "index", "middle", "ring")
@@ -192,6 +193,47 @@ def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_sw
     # Without a contact the misses alone only say where the sphere is not: no search pose.
     blind, _ = answer((path,), np.zeros_like(flags))
     assert not blind.valid and blind.search is None
+
+
+@pytest.mark.parametrize("silent_for, counted", [(0.05, True), (0.2, False)])
+def test_a_touch_reported_within_the_hold_counts_at_the_latch(touched, silent_for, counted):
+    """A light touch's flag flickers with the force noise. A finger whose skin last reported
+    its touch ``silent_for`` before the request still gives its contact within TOUCH_HOLD, at
+    that reading's joint angles and location (the inputs since then are garbage); after it,
+    none."""
+    scene, estimator, live_context, _, _ = touched
+    assert TOUCH_HOLD == pytest.approx(0.1)
+    system = ContactPoseEstimator(scene.plant, scene.arm, scene.hand, scene.object_model,
+                                  scene.X_WO_nominal)
+    context = system.CreateDefaultContext()
+    live = {name: np.array(estimator.GetInputPort(name).Eval(live_context))
+            for name in ("arm_state", "hand_state", "in_contact", "p_FC", "n_F")}
+    for name, value in live.items():
+        system.GetInputPort(name).FixValue(context, value)
+    n_arm, n_hand = scene.plant.num_positions(scene.arm), scene.plant.num_positions(scene.hand)
+    reading = [TouchReading(0.1, live["arm_state"][:n_arm], live["hand_state"][:n_hand], p, n)
+               if flag else None for flag, p, n in zip(live["in_contact"],
+                                                       live["p_FC"].reshape(-1, 3),
+                                                       live["n_F"].reshape(-1, 3))]
+    expected = world_contacts(RobotKinematics(scene.plant, scene.arm, scene.hand), reading)
+    assert len(expected) >= 3
+    system.GetInputPort("request").FixValue(context, AbstractValue.Make(EstimateRequest()))
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.1)  # touches reported up to 0.1 s
+    system.GetInputPort("in_contact").FixValue(context, np.zeros_like(live["in_contact"]))
+    system.GetInputPort("hand_state").FixValue(context, live["hand_state"] + 0.1)
+    system.GetInputPort("p_FC").FixValue(context, np.zeros_like(live["p_FC"]))
+    simulator.AdvanceTo(0.1 + silent_for - 0.005)
+    system.GetInputPort("request").FixValue(context, AbstractValue.Make(EstimateRequest(1)))
+    simulator.AdvanceTo(0.1 + silent_for + 0.001)  # the update at 0.1 + silent_for latches
+    contacts = context.get_abstract_state(0).get_value().contacts
+    if not counted:
+        assert contacts == ()
+        return
+    assert [c.finger for c in contacts] == [c.finger for c in expected]
+    for got, want in zip(contacts, expected):
+        assert np.allclose(got.point, want.point, atol=1e-12)
+        assert np.allclose(got.normal, want.normal, atol=1e-12)
 
 
 def test_bad_encoder_noise_is_rejected():

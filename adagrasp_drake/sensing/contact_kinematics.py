@@ -8,6 +8,8 @@ which only the arm and hand joints are set; the object's pose in it is never rea
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -37,31 +39,49 @@ class RobotKinematics:
         return [tip.CalcPoseInWorld(self._context) for tip in self._tips]
 
 
-def world_contacts(kinematics: RobotKinematics, q_arm, q_hand, in_contact, p_FC, n_F, *,
-                   encoder_sigma: float = 0.0, rng: np.random.Generator | None = None
-                   ) -> list[Contact]:
-    """The touching fingertips' contacts in the world: ``X_WF(q) · p_FC`` and ``R_WF · n_F``.
+@dataclass(frozen=True)
+class TouchReading:
+    """One fingertip's reported touch: when (``t``, s), the measured arm and hand joint angles
+    then (rad) and the skin's contact location ``p_FC`` (m) and normal ``n_F`` (fingertip frame)."""
 
-    ``in_contact`` (per finger, 0/1), ``p_FC`` and ``n_F`` (3 per finger, fingertip frames, m) are
-    the TactileSensor's outputs. ``encoder_sigma`` (rad) adds Gaussian noise to every measured
-    joint angle first (``rng`` then required).
+    t: float
+    q_arm: np.ndarray
+    q_hand: np.ndarray
+    p_FC: np.ndarray
+    n_F: np.ndarray
+
+
+def world_contacts(kinematics: RobotKinematics, readings, *, encoder_sigma: float = 0.0,
+                   rng: np.random.Generator | None = None) -> list[Contact]:
+    """The contacts of the touching fingertips in the world: ``X_WF(q) · p_FC`` and
+    ``R_WF · n_F``, each at the joint angles of its own reading.
+
+    ``readings``: per finger of ``kinematics.fingers``, a :class:`TouchReading` or None (not
+    touching). ``encoder_sigma`` (rad) adds Gaussian noise to every measured joint angle, one
+    draw for all readings (``rng`` then required): an encoder's error changes slowly next to
+    the readings' age.
     """
-    q_arm = np.asarray(q_arm, dtype=float)
-    q_hand = np.asarray(q_hand, dtype=float)
     if encoder_sigma < 0 or not np.isfinite(encoder_sigma):
         raise ValueError(f"encoder_sigma must be a finite number >= 0 rad, got {encoder_sigma!r}")
+    noise_arm = np.zeros(kinematics.num_arm_positions)
+    noise_hand = np.zeros(kinematics.num_hand_positions)
     if encoder_sigma > 0:
         if rng is None:
             raise ValueError("encoder noise needs an rng")
-        q_arm = q_arm + rng.normal(0.0, encoder_sigma, q_arm.shape)
-        q_hand = q_hand + rng.normal(0.0, encoder_sigma, q_hand.shape)
-    p_FC = np.asarray(p_FC, dtype=float).reshape(-1, 3)
-    n_F = np.asarray(n_F, dtype=float).reshape(-1, 3)
-    contacts = []
-    for i, X_WF in enumerate(kinematics.fingertip_poses(q_arm, q_hand)):
-        if in_contact[i] >= 0.5:
-            normal = X_WF.rotation().multiply(n_F[i])
-            contacts.append(Contact(point=X_WF.multiply(p_FC[i]),
-                                    normal=normal / np.linalg.norm(normal),
-                                    finger=kinematics.fingers[i]))
+        noise_arm = rng.normal(0.0, encoder_sigma, noise_arm.shape)
+        noise_hand = rng.normal(0.0, encoder_sigma, noise_hand.shape)
+    contacts, poses = [], {}
+    for i, reading in enumerate(readings):
+        if reading is None:
+            continue
+        key = id(reading.q_arm), id(reading.q_hand)
+        if key not in poses:  # readings of one sample share their joint angles
+            poses[key] = kinematics.fingertip_poses(
+                np.asarray(reading.q_arm, dtype=float) + noise_arm,
+                np.asarray(reading.q_hand, dtype=float) + noise_hand)
+        X_WF = poses[key][i]
+        normal = X_WF.rotation().multiply(np.asarray(reading.n_F, dtype=float))
+        contacts.append(Contact(point=X_WF.multiply(np.asarray(reading.p_FC, dtype=float)),
+                                normal=normal / np.linalg.norm(normal),
+                                finger=kinematics.fingers[i]))
     return contacts

@@ -5,8 +5,10 @@ The supervisor raises ``request``, an :class:`~adagrasp_drake.control.messages.E
 compensated, so that the fit starts from, and the position stage holds the angle of, the pose the
 strategy now believes in). At its next periodic update the estimator takes the touching
 fingertips' contacts through the measured joint angles
-(:mod:`adagrasp_drake.sensing.contact_kinematics`), fits the pose error relative to
-``X_WO_nominal · T(c)`` (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds
+(:mod:`adagrasp_drake.sensing.contact_kinematics`): a fingertip touches if its skin reported
+the touch within :data:`TOUCH_HOLD` before, and its contact is its last reported one. It fits
+the pose error relative to ``X_WO_nominal · T(c)``
+(:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds
 the result, expressed again relative to the nominal pose (``c`` then the fit), until the next
 request. When the contacts (at least one) cannot determine the pose, the refused estimate
 carries the search pose (:func:`adagrasp_drake.sensing.search.search_pose`, from the contacts
@@ -26,7 +28,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 from adagrasp_drake.control.messages import NO_ESTIMATE, EstimateRequest
-from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, world_contacts
+from adagrasp_drake.sensing.contact_kinematics import (
+    RobotKinematics,
+    TouchReading,
+    world_contacts,
+)
 from adagrasp_drake.sensing.estimation import Contact, PoseErrorEstimate, estimate_pose_error
 from adagrasp_drake.sensing.search import search_pose
 from adagrasp_drake.objects import ObjectModel
@@ -43,6 +49,22 @@ class Latched:
     def __deepcopy__(self, memo) -> Latched:
         return self  # immutable: Drake's state copies need not duplicate it
 
+
+@dataclass(frozen=True)
+class RecentTouches:
+    """Per finger, its last reported touch (:class:`TouchReading`) or None (never yet)."""
+
+    readings: tuple
+
+    def __deepcopy__(self, memo) -> RecentTouches:
+        return self  # immutable: Drake's state copies need not duplicate it
+
+
+TOUCH_HOLD = 0.1
+"""A fingertip counts as touching at the latch if its skin reported the touch within this time
+(s) before it. A light touch near the threshold reads above it in one sample and below in the
+next (the force noise), and the finger controller keeps a touch through 0.1 s of silence too
+(``ControlGains.lost_samples``)."""
 
 NOISE_STREAM = 2
 """Key of the encoder noise's random stream (with the seed and the request number)."""
@@ -93,6 +115,8 @@ class ContactPoseEstimator(LeafSystem):
         self._request_port = self.DeclareAbstractInputPort(
             "request", AbstractValue.Make(EstimateRequest()))
         self._latched = self.DeclareAbstractState(AbstractValue.Make(Latched()))
+        self._recent = self.DeclareAbstractState(
+            AbstractValue.Make(RecentTouches((None,) * n_fingers)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
             "estimate", lambda: AbstractValue.Make(NO_ESTIMATE), self._calc_estimate,
@@ -108,18 +132,33 @@ class ContactPoseEstimator(LeafSystem):
     def _held(self, context: Context) -> Latched:
         return context.get_abstract_state(self._latched).get_value()
 
+    def _recent_touches(self, context: Context) -> RecentTouches:
+        """The readings held, with this sample's touches in place of older ones."""
+        readings = context.get_abstract_state(self._recent).get_value().readings
+        flags = self._in_contact_port.Eval(context)
+        if not np.any(flags >= 0.5):
+            return RecentTouches(readings)
+        t = context.get_time()
+        q_arm = self._arm_port.Eval(context)[:self._kinematics.num_arm_positions].copy()
+        q_hand = self._hand_port.Eval(context)[:self._kinematics.num_hand_positions].copy()
+        p_FC = np.reshape(self._p_port.Eval(context), (-1, 3))
+        n_F = np.reshape(self._n_port.Eval(context), (-1, 3))
+        return RecentTouches(tuple(
+            TouchReading(t, q_arm, q_hand, p_FC[i].copy(), n_F[i].copy()) if flags[i] >= 0.5
+            else old for i, old in enumerate(readings)))
+
     def _update(self, context: Context, state: State) -> None:
+        recent = self._recent_touches(context)
+        state.get_mutable_abstract_state(self._recent).set_value(recent)
         request = self._request_port.Eval(context)
         if request.request_id <= self._held(context).request_id:
             return
-        n_arm = self._kinematics.num_arm_positions
-        n_hand = self._kinematics.num_hand_positions
+        t = context.get_time()
+        readings = [r if r is not None and t - r.t <= TOUCH_HOLD + 1e-9 else None
+                    for r in recent.readings]
         rng = np.random.default_rng([self._noise.seed, NOISE_STREAM, request.request_id])
-        contacts = world_contacts(
-            self._kinematics,
-            self._arm_port.Eval(context)[:n_arm], self._hand_port.Eval(context)[:n_hand],
-            self._in_contact_port.Eval(context), self._p_port.Eval(context),
-            self._n_port.Eval(context), encoder_sigma=self._noise.sigma, rng=rng)
+        contacts = world_contacts(self._kinematics, readings, encoder_sigma=self._noise.sigma,
+                                  rng=rng)
         base = request.compensated
         X_WN = self._X_WO_nominal.multiply(base.transform())
         estimate = estimate_pose_error(self._object, X_WN, contacts,
