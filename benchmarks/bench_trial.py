@@ -52,10 +52,9 @@ def bare_plant_wall(scenario, simulated_s: float) -> float:
     return time.perf_counter() - start
 
 
-def held_plant_rtf(scenario, simulated_s: float = 2.0) -> float:
-    """Real-time factor of the plant alone, with constant commands, from the state the trial of
-    ``scenario`` reaches once the object is held (the start of its hold phase): the plant's own
-    cost with the fingertip contacts, without the controllers."""
+def held_state(scenario):
+    """The plant state and the arm and hand controllers' commands at the start of the trial's
+    hold phase (the object held in the fingertips)."""
     grasp = build_grasp_diagram(scenario)
     simulator = Simulator(grasp.diagram)
     context = simulator.get_mutable_context()
@@ -68,13 +67,28 @@ def held_plant_rtf(scenario, simulated_s: float = 2.0) -> float:
     state = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context))
     commands = [system.GetOutputPort("desired_state").Eval(system.GetMyContextFromRoot(context))
                 for system in (grasp.arm_controller, grasp.controller)]
+    return state, commands
+
+
+def held_plant(scenario, commands):
+    """(diagram, scene): the scenario's plant with gravity feed-forward and the arm and hand
+    ``commands`` held constant, no controllers."""
     builder = DiagramBuilder()
     scene = add_scene(builder, scenario.scene_config())
     add_gravity_feedforward(builder, scene)
     for model, command in zip((scene.arm, scene.hand), commands):
         source = builder.AddSystem(ConstantVectorSource(command))
         builder.Connect(source.get_output_port(), scene.plant.get_desired_state_input_port(model))
-    bare = Simulator(builder.Build())
+    return builder.Build(), scene
+
+
+def held_plant_rtf(scenario, simulated_s: float = 2.0) -> float:
+    """Real-time factor of the plant alone, with constant commands, from the state the trial of
+    ``scenario`` reaches once the object is held (the start of its hold phase): the plant's own
+    cost with the fingertip contacts, without the controllers."""
+    state, commands = held_state(scenario)
+    diagram, scene = held_plant(scenario, commands)
+    bare = Simulator(diagram)
     scene.plant.SetPositionsAndVelocities(
         scene.plant.GetMyMutableContextFromRoot(bare.get_mutable_context()), state)
     bare.Initialize()
