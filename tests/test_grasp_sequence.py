@@ -1196,6 +1196,32 @@ def test_the_search_stops_after_max_search_moves_and_when_the_hand_is_already_th
     assert m.phase is Phase.GRASP and m.decisions == ("none",) and m.searches == ()
 
 
+def test_a_pregrasp_without_a_touch_searches_where_the_misses_leave_room():
+    """Every planned finger missed: the adaptive strategy asks the estimator where the misses
+    leave room, and moves the arm there; a second untouched pre-grasp with no search left, or
+    an answer without a search pose, ends with no_contact."""
+    missed = states(thumb=MISSED, index=MISSED, middle=MISSED)
+    run = Run("adaptive", options=replace(OPTIONS, max_search_moves=1))
+    run.to_pregrasp()
+    m = run.settle(2.0, s=missed)
+    assert m.phase is Phase.ESTIMATE and m.untouched
+    assert [p.finger for p in m.request.swept] == ["thumb", "index", "middle"]
+    assert "no finger touching: looking where the misses leave room" in m.notes[-1]
+    m = run.answer(2.3, replace(_refused_with_search(0.010), reason="needs at least 3 "
+                                "contacts, got 0"))
+    assert m.phase is Phase.RETRACT and m.decisions == ("search",) and not m.untouched
+    run.step(2.5, p=run.at_open())
+    run.step(4.0, **run.arm_settled())
+    m = run.settle(4.5, s=missed)
+    assert m.phase is Phase.FAILED and m.outcome == "no_contact"
+    run = Run("adaptive")
+    run.to_pregrasp()
+    run.settle(2.0, s=missed)
+    m = run.answer(2.3, estimate(valid=False, reason="needs at least 3 contacts, got 0"))
+    assert m.phase is Phase.FAILED and m.outcome == "no_contact"
+    assert "the misses give no search move" in m.notes[-1]
+
+
 def test_a_non_rotating_body_searches_in_the_angle_stage_again():
     run = Run(rotating=False)
     run.to_estimate()

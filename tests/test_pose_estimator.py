@@ -18,7 +18,7 @@ from adagrasp_drake.sim.actuation import (
 )
 from adagrasp_drake.sim.scene import PoseErrorConfig, SceneConfig, add_scene
 from adagrasp_drake.sensing.contact_kinematics import RobotKinematics, TouchReading, world_contacts
-from adagrasp_drake.sensing.search import SweptPath
+from adagrasp_drake.sensing.search import CLEARANCE, SweptPath
 from adagrasp_drake.systems.pose_estimator import TOUCH_HOLD, ContactPoseEstimator, EncoderNoise
 from adagrasp_drake.systems.tactile import TactileSensor, connect_tactile_sensor
 
@@ -151,7 +151,8 @@ def test_estimator_with_fixed_inputs_latches_only_on_a_new_request_id(touched):
 def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_swept_paths(touched):
     """One finger's contact alone (the others' flags cleared) cannot place the sphere: the
     estimate is refused and carries the search pose, which puts that contact on the surface; a
-    swept path through where the sphere would then be moves the search pose off it."""
+    swept path through where the sphere would then be moves the search pose off it; the path
+    alone, without a contact, still gives one."""
     scene, estimator, live_context, _, _ = touched
     obj = scene.object_model
     valid = estimator.GetOutputPort("estimate").Eval(live_context)
@@ -190,9 +191,16 @@ def test_a_refused_estimate_carries_the_search_pose_from_the_contacts_and_the_sw
     assert not moved.valid and moved.search is not None
     shift = np.hypot(moved.search.dx - refused.search.dx, moved.search.dy - refused.search.dy)
     assert shift > 0.02
-    # Without a contact the misses alone only say where the sphere is not: no search pose.
-    blind, _ = answer((path,), np.zeros_like(flags))
-    assert not blind.valid and blind.search is None
+    # Without a contact the misses alone say where the sphere is not: the search pose is then
+    # the least motion that leaves the path clear of it.
+    blind, none = answer((path,), np.zeros_like(flags))
+    assert not blind.valid and none == () and blind.search is not None
+    X_NO = blind.search.transform()
+    clearance = obj.signed_distance(X_NO.inverse().multiply(path.samples().T).T)
+    assert clearance.min() >= path.radius + CLEARANCE - 1e-4
+    # ... and nothing at all (no contact, no path) gives none.
+    nothing, _ = answer((), np.zeros_like(flags))
+    assert not nothing.valid and nothing.search is None
 
 
 @pytest.mark.parametrize("silent_for, counted", [(0.05, True), (0.2, False)])

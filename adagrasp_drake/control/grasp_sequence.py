@@ -31,7 +31,9 @@ Phases (:class:`~adagrasp_drake.control.messages.Phase`), each with a timeout:
   and keeps it clear of the paths where fingers met nothing
   (:mod:`~adagrasp_drake.sensing.search`), is where the hand goes (``arm_compensation``, at most
   ``max_search_step_mm`` per move) before it pre-grasps again, at most ``max_search_moves``
-  times; then, or when the search pose is where the hand already is, it grasps as is. A rule
+  times; then, or when the search pose is where the hand already is, it grasps as is. With no
+  touch at all the misses alone give the search pose (while searches remain; else
+  ``no_contact``). A rule
   answer ``none`` is overruled to ``fingers`` when planned fingers found nothing (and were not
   held back) and the others alone would not hold the object: the misses show an error the
   rule's map did not expect.
@@ -133,7 +135,8 @@ class Memory:
     grasp (``released``) and the grasp forces of the others (``grasp_forces``, one per plan
     finger; empty: the planned ones); the poses the arm searched from (``searches``, each the
     compensation it moved to); whether the estimate awaited follows a finger compensation
-    that left fingers without contact (``escalating``: the arm compensates next); ``outcome``
+    that left fingers without contact (``escalating``: the arm compensates next) or a
+    pre-grasp in which no finger touched (``untouched``: only a search can follow); ``outcome``
     (the failure reason, or "" on success).
     """
 
@@ -163,6 +166,7 @@ class Memory:
     released: tuple = ()
     grasp_forces: tuple = ()
     searches: tuple = ()
+    untouched: bool = False
     outcome: str | None = None
     notes: tuple = field(default_factory=tuple)
 
@@ -392,10 +396,6 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     timed_out = t - memory.phase_start > _timeout(options, memory.phase)
     if not ((complete and t - memory.stable_since >= options.settle_s) or timed_out):
         return memory
-    if touching == 0 and strategy.coordinated:
-        return _fail(memory, t, "no_contact",
-                     "pre-grasp ended with no finger touching" + (" (timeout)" if timed_out
-                                                                  else ""))
     notes = memory.notes + ((f"{memory.phase.value} timed out",) if timed_out else ())
     silent = tuple(f for f, line in zip(actions.fingers, memory.lines)
                    if line is not None and s[hand.FINGERS.index(f)] != CONTACT
@@ -403,6 +403,13 @@ def _pregrasp(memory: Memory, m: Measurements, actions, strategy: Strategy,
     missed = _unexplained(memory, [hand.FINGERS[i] for i in fingers if s[i] == MISSED])
     swept = (actions.swept_paths(memory.lines, memory.probing, missed, _refined(memory))
              if strategy.adaptive else ())
+    if touching == 0 and strategy.coordinated:
+        note = "pre-grasp ended with no finger touching" + (" (timeout)" if timed_out else "")
+        if not (swept and len(memory.searches) < options.max_search_moves):
+            return _fail(memory, t, "no_contact", note)
+        return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
+                      notes=notes + (note + ": looking where the misses leave room",),
+                      silent=silent, untouched=True)
     if strategy.adaptive and memory.phase is Phase.PREGRASP:
         return _enter(memory, Phase.ESTIMATE, t, request=_request(actions, memory, swept),
                       notes=notes, silent=silent)
@@ -457,6 +464,9 @@ def _decide(memory: Memory, m: Measurements, actions, options: SequenceOptions, 
         searching = _search(memory, m, actions, options)
         if searching is not None:
             return searching
+        if memory.untouched:
+            return _fail(memory, t, "no_contact", "pre-grasp ended with no finger touching, "
+                         f"and the misses give no search move ({estimate.reason})")
         if not (memory.escalating and memory.estimates):
             return _start_grasp(memory, t, actions, decisions=memory.decisions + ("none",),
                                 notes=memory.notes + (f"estimate refused: {estimate.reason}; "
@@ -522,7 +532,7 @@ def _search(memory: Memory, m: Measurements, actions, options: SequenceOptions
     return _retract_for_arm(memory, m.t, actions, goal, "search", notes=memory.notes + (note,),
                             decisions=memory.decisions + ("search",),
                             retracting=(memory.lines, memory.probing), escalating=False,
-                            searches=memory.searches + (goal,))
+                            untouched=False, searches=memory.searches + (goal,))
 
 
 def _retract_for_arm(memory: Memory, t: float, actions, goal: PoseError, kind: str,

@@ -10,10 +10,10 @@ the touch within :data:`TOUCH_HOLD` before, and its contact is its last reported
 the pose error relative to ``X_WO_nominal · T(c)``
 (:func:`adagrasp_drake.sensing.estimation.estimate_pose_error`), and holds
 the result, expressed again relative to the nominal pose (``c`` then the fit), until the next
-request. When the contacts (at least one) cannot determine the pose, the refused estimate
-carries the search pose (:func:`adagrasp_drake.sensing.search.search_pose`, from the contacts
-and the request's swept paths, relative to the nominal pose too) for the supervisor to look
-from next.
+request. When the contacts cannot determine the pose (none at all, if fingers swept their
+paths without a touch), the refused estimate carries the search pose
+(:func:`adagrasp_drake.sensing.search.search_pose`, from the contacts and the request's swept
+paths, relative to the nominal pose too) for the supervisor to look from next.
 Only joint and tactile measurements enter; the object's true pose is never an input.
 """
 
@@ -166,7 +166,7 @@ class ContactPoseEstimator(LeafSystem):
         if estimate.valid:
             total = base.then(estimate.as_pose_error())
             estimate = replace(estimate, dx=total.dx, dy=total.dy, dtheta=total.dtheta)
-        elif contacts:  # misses alone say only where the object is not: too little to go by
+        elif contacts or request.swept:
             points = X_WN.inverse().multiply(
                 np.reshape([c.point for c in contacts], (-1, 3)).T).T
             found = search_pose(self._object, points, tuple(request.swept),
