@@ -74,12 +74,11 @@ def world_contacts(kinematics: RobotKinematics, readings, *, encoder_sigma: floa
     for i, reading in enumerate(readings):
         if reading is None:
             continue
-        key = id(reading.q_arm), id(reading.q_hand)
-        if key not in poses:  # readings of one sample share their joint angles
-            poses[key] = kinematics.fingertip_poses(
+        if reading.t not in poses:  # the readings of one sample share its joint angles
+            poses[reading.t] = kinematics.fingertip_poses(
                 np.asarray(reading.q_arm, dtype=float) + noise_arm,
                 np.asarray(reading.q_hand, dtype=float) + noise_hand)
-        X_WF = poses[key][i]
+        X_WF = poses[reading.t][i]
         normal = X_WF.rotation().multiply(np.asarray(reading.n_F, dtype=float))
         contacts.append(Contact(point=X_WF.multiply(np.asarray(reading.p_FC, dtype=float)),
                                 normal=normal / np.linalg.norm(normal),
