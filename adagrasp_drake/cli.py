@@ -182,13 +182,15 @@ def _check_plans(models: list) -> int:
 
 def _plan_each(models: list):
     """(object, its plan or None, the planner's refusal or None) for each of ``models`` in turn,
-    the time each took printed on stderr (planning an object takes 1-25 s)."""
+    the time each took printed on stderr (planning an object takes 1-25 s). Each plan is one the
+    arm reaches at the default scenario's placement (:func:`default_reachability`)."""
     from adagrasp_drake.grasp.planning import plan_grasp
+    from adagrasp_drake.sim.diagram import default_reachability
 
     for obj in models:
         start = time.perf_counter()
         try:
-            plan, refusal = plan_grasp(obj), None
+            plan, refusal = plan_grasp(obj, palm_reachable=default_reachability(obj.name)), None
         except ValueError as error:
             plan, refusal = None, str(error)
         print(f"  {obj.name:<24} {time.perf_counter() - start:5.1f} s", file=sys.stderr,

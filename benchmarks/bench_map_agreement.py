@@ -1,10 +1,13 @@
 """Do the quality maps agree with the dynamics? Kinematic squares against force-coordination trials.
 
-Run by hand: ``python benchmarks/bench_map_agreement.py [--workers 2] [--out FILE.json]``;
-``--table FILE.json`` prints a run's tables again, ``--freeze`` draws the sample anew (seed 0)
-into ``benchmarks/map_agreement.json``.
+Run by hand: ``python benchmarks/bench_map_agreement.py [--workers 2] [--out FILE.json]
+[--sample FILE.json]``; ``--table FILE.json`` prints a run's tables again, ``--freeze [--seed N]``
+draws a sample (seed 0 by default) into the ``--sample`` file. Two samples are committed:
+``map_agreement.json`` (seed 0), which the kinematic model was developed against, and
+``map_agreement_holdout.json`` (seed 1), drawn after the model was fixed, to test it on offsets
+it never saw.
 
-The committed sample (``map_agreement.json``) holds, for six of the paper's objects (two spheres,
+Each sample holds, for six of the paper's objects (two spheres,
 two cylinders, a cuboid, a frustum), four shifts in each of three rings of the shift length (near
 0-8 mm, medium 8-16 mm, far 16-24 mm; the direction uniform around the circle, no turn, as the
 maps at 0°): 72 offsets, each with a trial seed. Each offset is judged twice: by the kinematic
@@ -40,6 +43,7 @@ from adagrasp_drake.sim.scenario import Scenario
 from adagrasp_drake.sim.scene import PoseErrorConfig
 
 SAMPLE = Path(__file__).with_name("map_agreement.json")
+HOLDOUT = Path(__file__).with_name("map_agreement_holdout.json")
 OBJECTS = ("sphere_d50", "sphere_d72", "cylinder_d40_h200", "cylinder_d50_h120",
            "cuboid_50x50x100", "frustum_d40_d70_h90")
 RINGS_MM = {"near": (0.0, 8.0), "medium": (8.0, 16.0), "far": (16.0, 24.0)}
@@ -132,20 +136,25 @@ def main() -> int:
     parser.add_argument("--out", type=Path, help="write the regions and every trial's row here")
     parser.add_argument("--table", type=Path, metavar="FILE.json",
                         help="print the tables of an --out file again, running nothing")
+    parser.add_argument("--sample", type=Path, default=SAMPLE,
+                        help=f"the offsets to judge (default {SAMPLE.name}; {HOLDOUT.name} is the "
+                             "held-out one)")
     parser.add_argument("--freeze", action="store_true",
-                        help=f"draw the sample (seed 0) into {SAMPLE.name} and stop")
+                        help="draw a sample (--seed) into the --sample file and stop")
+    parser.add_argument("--seed", type=int, default=0, help="with --freeze: the sample's seed")
     args = parser.parse_args()
     if args.workers < 1:
         parser.error("--workers must be at least 1")
     if args.freeze:
-        write_atomically({SAMPLE: (json.dumps(draw_sample(), indent=1) + "\n").encode()})
-        print(f"{SAMPLE}: {len(draw_sample())} offsets")
+        drawn = draw_sample(args.seed)
+        write_atomically({args.sample: (json.dumps(drawn, indent=1) + "\n").encode()})
+        print(f"{args.sample}: {len(drawn)} offsets (seed {args.seed})")
         return 0
     if args.table:
         data = json.loads(args.table.read_text())
         print(tables(data["regions"], data["rows"]))
         return 0
-    sample = json.loads(SAMPLE.read_text())
+    sample = json.loads(args.sample.read_text())
     start = time.perf_counter()
     regions = kinematic_regions(sample)
     print(f"{len(sample)} offsets; kinematic regions in {time.perf_counter() - start:.1f} s: "

@@ -21,7 +21,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from adagrasp_drake import objects
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.robot.approach import FingerApproach
 from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
 from adagrasp_drake.grasp.planning import planned_grasp
 from adagrasp_drake.objects.pose import PoseError

@@ -3,328 +3,338 @@
 # (adagrasp_drake.grasp.thresholds.compensation_table; load with
 # adagrasp_drake.grasp.compensation.load_compensation_table). Do not edit by hand.
 #
-# For each object that plans, its planned grasp (adagrasp_drake.grasp.planning.planned_grasp) is
-# simulated kinematically (adagrasp_drake.grasp.kinematic_grasp, overtravel 20 mm) on
-# a grid of object shifts: square centres every 5 mm over [-40, 40] mm
-# in x and y, at zero angle error. Two maps: "direct" (fingers follow the planned lines) and
-# "compensated" (finger targets replanned with the estimate equal to the true error; out-of-reach
-# targets moved to the nearest reachable surface point, a finger without one left open). A square
-# is reg_fc when the hand does not interfere with the object, every finger with a target touches
-# and the contacts' Q-distance is < 0. Only squares with dp = sqrt(dx^2 + dy^2) <= 40 mm
-# count.
-#   eps1_mm: the largest square-centre dp such that every square with dp <= it is reg_fc in the
-#            direct map (no compensation needed up to eps1).
-#   eps2_mm: the largest dp >= eps1 such that every square with eps1 < dp <= it is reg_fc in the
-#            compensated map (finger compensation suffices); beyond it the arm moves.
-#   *_capped: no square within the range failed: the true value is at least the number given.
+# For each object that plans, its planned grasp (adagrasp_drake.grasp.planning.planned_grasp, the
+# plan a trial at the default placement uses) is simulated kinematically
+# (adagrasp_drake.grasp.kinematic_grasp) on a grid of object shifts: square centres every
+# 5 mm over [-40, 40] mm in x and y, at zero angle error. The model
+# follows the controller: the open hand comes down onto the planned palm pose, then each finger
+# sweeps its capsules from the open hand along its approach line, 30 mm past the
+# expected contact, and stops where its fingertip first meets the object. Two maps: "direct"
+# (the planned lines) and "compensated" (the lines moved by an estimate equal to the true error,
+# the shorter refined overtravel; out-of-reach targets moved to the nearest reachable surface
+# point, a finger without one left open). A square is reg_fc when neither the palm nor an open
+# finger meets the object in the descent, no finger link meets it before its fingertip, at least
+# two fingers touch, their contacts are in force closure (Q-distance < 0) and the fingers'
+# commanded grasp forces can hold the object's weight there. Only squares with
+# dp = sqrt(dx^2 + dy^2) <= 40 mm count; they are grouped in rings of dp one step wide:
+# the centre square, then
+# (0, 5], (5, 10] ... mm. A ring passes when at least
+# 90 % of its squares are reg_fc, or all but one of three or more (one bad square does
+# not cap a range).
+#   eps1_mm: the largest ring radius such that the centre square is reg_fc and every ring within
+#            it passes in the direct map (no compensation needed up to eps1).
+#   eps2_mm: the largest radius >= eps1 such that every ring beyond eps1 and within it passes in
+#            the compensated map (finger compensation suffices); beyond it the arm moves.
+#   *_capped: every ring within the range passed: the true value is at least the number given.
 #   sector_eps1_mm, sector_eps2_mm: the same on the squares whose shift direction lies within
 #            22.5 deg of each of sector_directions_deg (nominal object frame; the centre
-#            square belongs to every sector).
+#            square belongs to every sector); the decision uses the sector of the estimated shift.
 #   theta_eps_deg (non-rotating bodies): the largest |dtheta| on a 1 deg grid such
 #            that the zero-shift direct grasp is reg_fc at every angle of both signs up to it.
 #   direct_reg_fc, compensated_reg_fc: reg_fc squares of each map (of all squares of the grid).
-# Values are square-centre distances, so they move in steps of the grid (0, 5, 7.07, 10 ... mm).
+# Values are ring radii, so they move in steps of the grid (5 mm).
 range_mm: 40.0
 step_mm: 5.0
-overtravel_mm: 20.0
+overtravel_mm: 30.0
 sector_directions_deg: [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0]
 sector_width_deg: 45.0
 theta_step_deg: 1.0
+ring_share: 0.9
 objects:
 - object: sphere_d40
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.365764667
   eps1_mm: 0.0
-  eps2_mm: 21.213
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 5.0, 0.0]
-  sector_eps2_mm: [25.0, 36.056, 31.623, 32.016, 30.414, 25.0, 36.401, 21.213]
-  direct_reg_fc: 3
-  compensated_reg_fc: 167
+  sector_eps1_mm: [10.0, 15.0, 0.0, 5.0, 0.0, 5.0, 20.0, 10.0]
+  sector_eps2_mm: [10.0, 15.0, 5.0, 5.0, 10.0, 15.0, 25.0, 10.0]
+  direct_reg_fc: 34
+  compensated_reg_fc: 83
 - object: sphere_d50
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.30185276
   eps1_mm: 0.0
-  eps2_mm: 14.142
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 5.0, 0.0, 0.0, 7.071, 5.0, 0.0]
-  sector_eps2_mm: [25.0, 36.056, 40.0, 39.051, 31.623, 32.016, 10.0, 14.142]
-  direct_reg_fc: 7
-  compensated_reg_fc: 169
+  sector_eps1_mm: [10.0, 15.0, 0.0, 5.0, 0.0, 10.0, 20.0, 10.0]
+  sector_eps2_mm: [10.0, 25.0, 0.0, 15.0, 20.0, 10.0, 20.0, 10.0]
+  direct_reg_fc: 19
+  compensated_reg_fc: 89
 - object: sphere_d60
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.239124317
-  eps1_mm: 0.0
-  eps2_mm: 14.142
+  eps1_mm: 5.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 14.142, 5.0, 0.0, 0.0, 0.0, 10.0, 7.071]
-  sector_eps2_mm: [25.0, 39.051, 40.0, 35.355, 15.811, 21.213, 10.0, 14.142]
-  direct_reg_fc: 14
-  compensated_reg_fc: 145
+  sector_eps1_mm: [10.0, 15.0, 5.0, 5.0, 0.0, 10.0, 25.0, 10.0]
+  sector_eps2_mm: [20.0, 35.0, 10.0, 10.0, 15.0, 10.0, 25.0, 15.0]
+  direct_reg_fc: 23
+  compensated_reg_fc: 69
 - object: sphere_d72
   approach: top
   fingers: [thumb, index, middle, ring, little]
   plan_dq: -0.458393377
-  eps1_mm: 0.0
-  eps2_mm: 15.811
+  eps1_mm: 10.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 11.18, 10.0, 0.0, 0.0, 0.0, 5.0, 7.071]
-  sector_eps2_mm: [25.495, 36.056, 35.355, 39.051, 40.0, 35.355, 20.616, 14.142]
-  direct_reg_fc: 10
-  compensated_reg_fc: 181
+  sector_eps1_mm: [15.0, 20.0, 10.0, 10.0, 10.0, 30.0, 30.0, 10.0]
+  sector_eps2_mm: [15.0, 30.0, 30.0, 20.0, 25.0, 30.0, 30.0, 10.0]
+  direct_reg_fc: 70
+  compensated_reg_fc: 80
 - object: sphere_d80
   approach: top
   fingers: [thumb, index, middle, little]
   plan_dq: -0.386489835
-  eps1_mm: 0.0
-  eps2_mm: 15.0
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 14.142, 5.0, 0.0, 0.0, 0.0, 5.0, 7.071]
-  sector_eps2_mm: [35.355, 33.541, 35.355, 32.016, 30.0, 18.028, 15.0, 14.142]
-  direct_reg_fc: 10
-  compensated_reg_fc: 133
+  sector_eps1_mm: [10.0, 20.0, 5.0, 5.0, 5.0, 15.0, 5.0, 10.0]
+  sector_eps2_mm: [10.0, 20.0, 10.0, 20.0, 10.0, 15.0, 5.0, 10.0]
+  direct_reg_fc: 29
+  compensated_reg_fc: 46
 - object: sphere_d90
   approach: top
   fingers: [thumb, index, little]
   plan_dq: -0.321302495
   eps1_mm: 0.0
-  eps2_mm: 11.18
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 5.0, 0.0, 0.0, 0.0, 5.0, 0.0]
-  sector_eps2_mm: [25.495, 32.016, 26.926, 29.155, 10.0, 18.028, 10.0, 11.18]
+  sector_eps1_mm: [5.0, 15.0, 5.0, 5.0, 0.0, 10.0, 0.0, 5.0]
+  sector_eps2_mm: [20.0, 15.0, 10.0, 5.0, 5.0, 20.0, 5.0, 10.0]
   direct_reg_fc: 7
-  compensated_reg_fc: 83
+  compensated_reg_fc: 30
 - object: cylinder_d30_h100
-  approach: side
-  fingers: [thumb, index, middle, ring]
-  plan_dq: -0.076335206
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  approach: top
+  fingers: [thumb, index, middle]
+  plan_dq: -0.022358276
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [0.0, 0.0, 0.0, 7.071, 15.0, 14.142, 10.0, 0.0]
-  sector_eps2_mm: [5.0, 7.071, 10.0, 21.213, 30.0, 33.541, 25.0, 7.071]
-  direct_reg_fc: 14
-  compensated_reg_fc: 70
+  sector_eps1_mm: [10.0, 5.0, 5.0, 5.0, 5.0, 10.0, 20.0, 15.0]
+  sector_eps2_mm: [10.0, 15.0, 5.0, 5.0, 10.0, 20.0, 20.0, 15.0]
+  direct_reg_fc: 17
+  compensated_reg_fc: 48
 - object: cylinder_d35_h150
-  approach: side
-  fingers: [thumb, index, middle, ring, little]
-  plan_dq: -0.098327603
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  approach: top
+  fingers: [thumb, index, middle]
+  plan_dq: -0.016540629
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [0.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0]
-  sector_eps2_mm: [5.0, 11.18, 25.495, 29.155, 30.414, 7.071, 5.0, 7.071]
-  direct_reg_fc: 2
-  compensated_reg_fc: 74
+  sector_eps1_mm: [10.0, 5.0, 5.0, 5.0, 5.0, 10.0, 20.0, 15.0]
+  sector_eps2_mm: [10.0, 10.0, 5.0, 10.0, 5.0, 25.0, 20.0, 15.0]
+  direct_reg_fc: 17
+  compensated_reg_fc: 38
 - object: cylinder_d40_h200
-  approach: side
-  fingers: [thumb, index, middle, ring, little]
-  plan_dq: -0.077833279
+  approach: top
+  fingers: [thumb, index, middle, ring]
+  plan_dq: -0.026879087
   eps1_mm: 0.0
-  eps2_mm: 10.0
+  eps2_mm: 0.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 5.0, 7.071, 5.0, 7.071, 0.0, 0.0]
-  sector_eps2_mm: [15.0, 35.355, 26.926, 28.284, 15.0, 7.071, 10.0, 7.071]
-  direct_reg_fc: 9
-  compensated_reg_fc: 85
+  sector_eps1_mm: [0.0, 5.0, 5.0, 30.0, 25.0, 10.0, 0.0, 5.0]
+  sector_eps2_mm: [0.0, 5.0, 10.0, 30.0, 30.0, 10.0, 0.0, 5.0]
+  direct_reg_fc: 32
+  compensated_reg_fc: 56
 - object: cylinder_d50_h120
-  approach: side
-  fingers: [thumb, index, middle, ring, little]
-  plan_dq: -0.129144434
-  eps1_mm: 0.0
-  eps2_mm: 10.0
+  approach: top
+  fingers: [thumb, index, middle, ring]
+  plan_dq: -0.124168184
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 21.213, 15.0, 14.142, 15.0, 7.071, 0.0, 0.0]
-  sector_eps2_mm: [15.0, 21.213, 15.0, 14.142, 20.0, 14.142, 10.0, 7.071]
-  direct_reg_fc: 25
-  compensated_reg_fc: 54
+  sector_eps1_mm: [5.0, 15.0, 15.0, 15.0, 10.0, 20.0, 5.0, 5.0]
+  sector_eps2_mm: [10.0, 15.0, 35.0, 15.0, 20.0, 20.0, 5.0, 5.0]
+  direct_reg_fc: 23
+  compensated_reg_fc: 55
 - object: cylinder_d60_h80
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.141510522
   eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps2_mm: 0.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [0.0, 7.071, 15.0, 14.142, 15.0, 14.142, 5.0, 0.0]
-  sector_eps2_mm: [5.0, 35.355, 40.0, 36.056, 31.623, 29.155, 10.0, 7.071]
-  direct_reg_fc: 21
-  compensated_reg_fc: 144
+  sector_eps1_mm: [0.0, 15.0, 20.0, 15.0, 20.0, 20.0, 0.0, 5.0]
+  sector_eps2_mm: [0.0, 15.0, 35.0, 30.0, 20.0, 20.0, 0.0, 5.0]
+  direct_reg_fc: 26
+  compensated_reg_fc: 56
 - object: cylinder_d80_h50
   approach: top
   fingers: [thumb, index, little]
   plan_dq: -0.268352886
   eps1_mm: 5.0
-  eps2_mm: 14.142
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [15.0, 14.142, 5.0, 0.0, 5.0, 0.0, 10.0, 7.071]
-  sector_eps2_mm: [15.811, 29.155, 26.926, 32.016, 26.926, 14.142, 10.0, 14.142]
-  direct_reg_fc: 13
-  compensated_reg_fc: 107
+  sector_eps1_mm: [15.0, 15.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0]
+  sector_eps2_mm: [20.0, 15.0, 10.0, 10.0, 25.0, 15.0, 10.0, 15.0]
+  direct_reg_fc: 14
+  compensated_reg_fc: 36
 - object: frustum_d50_d30_h80
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.159509511
   eps1_mm: 0.0
-  eps2_mm: 11.18
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 0.0, 0.0, 0.0, 0.0, 5.0, 0.0]
-  sector_eps2_mm: [15.0, 36.056, 35.0, 39.051, 40.0, 39.051, 25.495, 11.18]
-  direct_reg_fc: 4
-  compensated_reg_fc: 189
+  sector_eps1_mm: [5.0, 10.0, 0.0, 5.0, 0.0, 10.0, 15.0, 10.0]
+  sector_eps2_mm: [10.0, 20.0, 10.0, 20.0, 25.0, 10.0, 15.0, 10.0]
+  direct_reg_fc: 10
+  compensated_reg_fc: 83
 - object: frustum_d60_d30_h100
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.128045547
   eps1_mm: 0.0
-  eps2_mm: 10.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-  sector_eps2_mm: [15.0, 35.355, 35.355, 39.051, 40.0, 39.051, 25.495, 7.071]
-  direct_reg_fc: 3
-  compensated_reg_fc: 190
+  sector_eps1_mm: [5.0, 10.0, 0.0, 5.0, 0.0, 10.0, 0.0, 5.0]
+  sector_eps2_mm: [10.0, 15.0, 25.0, 15.0, 10.0, 10.0, 5.0, 5.0]
+  direct_reg_fc: 9
+  compensated_reg_fc: 88
 - object: frustum_d40_d70_h90
   approach: top
   fingers: [thumb, index, middle, ring, little]
   plan_dq: -0.180130941
   eps1_mm: 5.0
-  eps2_mm: 21.213
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 10.0, 7.071, 10.0, 7.071, 5.0, 0.0]
-  sector_eps2_mm: [25.0, 25.0, 25.495, 35.355, 40.0, 35.355, 25.0, 21.213]
-  direct_reg_fc: 12
-  compensated_reg_fc: 157
+  sector_eps1_mm: [15.0, 25.0, 25.0, 10.0, 5.0, 10.0, 5.0, 10.0]
+  sector_eps2_mm: [25.0, 25.0, 30.0, 15.0, 20.0, 10.0, 5.0, 10.0]
+  direct_reg_fc: 45
+  compensated_reg_fc: 67
 - object: cone_d40_h60
   approach: top
   fingers: [thumb, index, middle]
   plan_dq: -0.017325775
   eps1_mm: 0.0
-  eps2_mm: 5.0
+  eps2_mm: 0.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10.0, 0.0]
-  sector_eps2_mm: [5.0, 7.071, 10.0, 14.142, 15.0, 32.016, 15.811, 0.0]
-  direct_reg_fc: 4
-  compensated_reg_fc: 56
+  sector_eps1_mm: [5.0, 5.0, 0.0, 5.0, 0.0, 5.0, 15.0, 10.0]
+  sector_eps2_mm: [5.0, 5.0, 0.0, 5.0, 5.0, 15.0, 15.0, 10.0]
+  direct_reg_fc: 8
+  compensated_reg_fc: 9
 - object: cone_d60_h100
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.093051898
   eps1_mm: 0.0
-  eps2_mm: 10.0
+  eps2_mm: 0.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-  sector_eps2_mm: [15.0, 29.155, 30.0, 32.016, 40.0, 39.051, 25.495, 7.071]
-  direct_reg_fc: 2
-  compensated_reg_fc: 164
+  sector_eps1_mm: [5.0, 5.0, 0.0, 5.0, 0.0, 5.0, 0.0, 5.0]
+  sector_eps2_mm: [5.0, 5.0, 0.0, 5.0, 5.0, 10.0, 5.0, 5.0]
+  direct_reg_fc: 9
+  compensated_reg_fc: 32
 - object: cone_d80_h90
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.057963841
   eps1_mm: 0.0
-  eps2_mm: 10.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-  sector_eps2_mm: [15.0, 22.361, 20.616, 32.016, 40.0, 22.361, 10.0, 7.071]
-  direct_reg_fc: 1
-  compensated_reg_fc: 115
+  sector_eps1_mm: [0.0, 5.0, 0.0, 5.0, 0.0, 5.0, 0.0, 5.0]
+  sector_eps2_mm: [5.0, 10.0, 5.0, 15.0, 10.0, 10.0, 5.0, 5.0]
+  direct_reg_fc: 6
+  compensated_reg_fc: 41
 - object: cuboid_30x45x90
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.132778165
-  eps1_mm: 0.0
-  eps2_mm: 5.0
+  eps1_mm: 5.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 10.0, 7.071, 5.0, 7.071]
-  sector_eps2_mm: [5.0, 7.071, 5.0, 0.0, 20.0, 21.213, 40.0, 39.051]
-  theta_eps_deg: 32.0
-  direct_reg_fc: 8
-  compensated_reg_fc: 113
+  sector_eps1_mm: [15.0, 10.0, 5.0, 10.0, 20.0, 10.0, 5.0, 10.0]
+  sector_eps2_mm: [15.0, 10.0, 5.0, 10.0, 20.0, 25.0, 30.0, 15.0]
+  theta_eps_deg: 52.0
+  direct_reg_fc: 19
+  compensated_reg_fc: 57
 - object: cuboid_40x40x160
   approach: top
   fingers: [thumb, index, middle, ring]
   plan_dq: -0.0859522
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 7.071, 10.0, 7.071, 5.0, 0.0, 0.0, 0.0]
-  sector_eps2_mm: [5.0, 7.071, 25.495, 14.142, 35.0, 36.056, 20.0, 7.071]
-  theta_eps_deg: 45.0
-  direct_reg_fc: 9
-  compensated_reg_fc: 118
+  sector_eps1_mm: [0.0, 5.0, 10.0, 10.0, 5.0, 10.0, 10.0, 5.0]
+  sector_eps2_mm: [0.0, 5.0, 10.0, 10.0, 10.0, 15.0, 15.0, 5.0]
+  theta_eps_deg: 8.0
+  direct_reg_fc: 10
+  compensated_reg_fc: 43
 - object: cuboid_40x60x200
   approach: top
   fingers: [thumb, middle, ring]
   plan_dq: -0.083788878
-  eps1_mm: 0.0
-  eps2_mm: 0.0
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [0.0, 0.0, 0.0, 0.0, 10.0, 14.142, 15.0, 0.0]
-  sector_eps2_mm: [0.0, 0.0, 15.0, 22.361, 30.0, 39.051, 20.0, 0.0]
-  theta_eps_deg: 26.0
-  direct_reg_fc: 12
-  compensated_reg_fc: 108
+  sector_eps1_mm: [0.0, 5.0, 10.0, 15.0, 20.0, 20.0, 15.0, 5.0]
+  sector_eps2_mm: [0.0, 5.0, 20.0, 25.0, 35.0, 20.0, 15.0, 5.0]
+  theta_eps_deg: 10.0
+  direct_reg_fc: 24
+  compensated_reg_fc: 68
 - object: cuboid_50x50x100
   approach: top
   fingers: [thumb, middle, ring]
   plan_dq: -0.123278126
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps1_mm: 5.0
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 10.0, 7.071, 5.0, 7.071]
-  sector_eps2_mm: [5.0, 7.071, 15.0, 32.016, 26.926, 32.016, 15.0, 7.071]
-  theta_eps_deg: 17.0
-  direct_reg_fc: 8
-  compensated_reg_fc: 92
+  sector_eps1_mm: [0.0, 5.0, 10.0, 15.0, 10.0, 15.0, 15.0, 5.0]
+  sector_eps2_mm: [0.0, 5.0, 20.0, 30.0, 20.0, 15.0, 15.0, 5.0]
+  theta_eps_deg: 7.0
+  direct_reg_fc: 18
+  compensated_reg_fc: 41
 - object: cuboid_60x80x70
   approach: top
   fingers: [thumb, index, middle, ring, little]
   plan_dq: -0.247079171
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps1_mm: 10.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 0.0, 0.0, 0.0, 5.0, 7.071, 10.0, 14.142]
-  sector_eps2_mm: [10.0, 7.071, 25.495, 21.213, 40.0, 22.361, 30.414, 14.142]
-  theta_eps_deg: 25.0
-  direct_reg_fc: 12
-  compensated_reg_fc: 120
+  sector_eps1_mm: [10.0, 15.0, 25.0, 10.0, 5.0, 10.0, 25.0, 15.0]
+  sector_eps2_mm: [10.0, 15.0, 25.0, 30.0, 10.0, 10.0, 25.0, 15.0]
+  theta_eps_deg: 47.0
+  direct_reg_fc: 44
+  compensated_reg_fc: 54
 - object: block_31x62x100
   approach: top
   fingers: [thumb, middle, ring]
   plan_dq: -0.166289034
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps1_mm: 5.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [5.0, 0.0, 0.0, 0.0, 5.0, 7.071, 10.0, 7.071]
-  sector_eps2_mm: [5.0, 7.071, 25.495, 21.213, 40.0, 39.051, 20.0, 11.18]
-  theta_eps_deg: 23.0
-  direct_reg_fc: 9
-  compensated_reg_fc: 117
+  sector_eps1_mm: [5.0, 10.0, 10.0, 10.0, 5.0, 10.0, 20.0, 10.0]
+  sector_eps2_mm: [5.0, 10.0, 15.0, 20.0, 15.0, 15.0, 20.0, 10.0]
+  theta_eps_deg: 25.0
+  direct_reg_fc: 18
+  compensated_reg_fc: 51
 - object: prism_s40_h90
   approach: top
   fingers: [thumb, index, middle]
@@ -333,50 +343,50 @@ objects:
   eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 7.071, 5.0, 0.0, 5.0, 14.142, 10.0, 7.071]
-  sector_eps2_mm: [10.0, 14.142, 15.811, 28.284, 35.0, 36.056, 10.0, 7.071]
-  theta_eps_deg: 14.0
-  direct_reg_fc: 16
-  compensated_reg_fc: 90
+  sector_eps1_mm: [10.0, 10.0, 0.0, 5.0, 5.0, 25.0, 20.0, 15.0]
+  sector_eps2_mm: [10.0, 15.0, 20.0, 15.0, 30.0, 35.0, 20.0, 15.0]
+  theta_eps_deg: 5.0
+  direct_reg_fc: 28
+  compensated_reg_fc: 76
 - object: prism_s45_h180
   approach: top
   fingers: [thumb, index, middle]
   plan_dq: -0.018165849
   eps1_mm: 5.0
-  eps2_mm: 7.071
+  eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 7.071, 5.0, 0.0, 10.0, 14.142, 10.0, 7.071]
-  sector_eps2_mm: [10.0, 14.142, 15.811, 28.284, 31.623, 36.056, 10.0, 7.071]
-  theta_eps_deg: 19.0
-  direct_reg_fc: 18
-  compensated_reg_fc: 96
+  sector_eps1_mm: [5.0, 5.0, 5.0, 5.0, 5.0, 25.0, 10.0, 10.0]
+  sector_eps2_mm: [5.0, 15.0, 5.0, 20.0, 35.0, 35.0, 10.0, 10.0]
+  theta_eps_deg: 7.0
+  direct_reg_fc: 20
+  compensated_reg_fc: 75
 - object: prism_s50_h120
   approach: top
   fingers: [thumb, index, middle]
   plan_dq: -0.025529936
-  eps1_mm: 0.0
-  eps2_mm: 7.071
+  eps1_mm: 5.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 7.071, 0.0, 0.0, 5.0, 7.071, 5.0, 0.0]
-  sector_eps2_mm: [10.0, 14.142, 20.616, 32.016, 36.401, 39.051, 10.0, 7.071]
-  theta_eps_deg: 13.0
-  direct_reg_fc: 10
-  compensated_reg_fc: 111
+  sector_eps1_mm: [5.0, 10.0, 0.0, 5.0, 5.0, 25.0, 10.0, 5.0]
+  sector_eps2_mm: [5.0, 10.0, 10.0, 15.0, 30.0, 40.0, 10.0, 10.0]
+  theta_eps_deg: 5.0
+  direct_reg_fc: 19
+  compensated_reg_fc: 82
 - object: prism_s60_h80
   approach: top
   fingers: [thumb, middle, ring]
   plan_dq: -0.039824965
   eps1_mm: 5.0
-  eps2_mm: 14.142
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 14.142, 5.0, 0.0, 10.0, 14.142, 15.0, 11.18]
-  sector_eps2_mm: [20.616, 14.142, 10.0, 14.142, 25.0, 28.284, 35.0, 22.361]
-  theta_eps_deg: 19.0
-  direct_reg_fc: 24
-  compensated_reg_fc: 85
+  sector_eps1_mm: [5.0, 10.0, 5.0, 5.0, 10.0, 35.0, 35.0, 5.0]
+  sector_eps2_mm: [10.0, 10.0, 10.0, 15.0, 25.0, 35.0, 35.0, 10.0]
+  theta_eps_deg: 6.0
+  direct_reg_fc: 61
+  compensated_reg_fc: 58
 - object: prism_s70_h150
   approach: top
   fingers: [thumb, index, middle, ring]
@@ -385,22 +395,22 @@ objects:
   eps2_mm: 5.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 14.142, 10.0, 7.071, 10.0, 7.071, 5.0, 0.0]
-  sector_eps2_mm: [10.0, 28.284, 20.0, 39.051, 40.0, 32.016, 5.0, 0.0]
-  theta_eps_deg: 13.0
-  direct_reg_fc: 17
-  compensated_reg_fc: 150
+  sector_eps1_mm: [5.0, 15.0, 10.0, 10.0, 20.0, 10.0, 0.0, 5.0]
+  sector_eps2_mm: [5.0, 15.0, 10.0, 20.0, 25.0, 10.0, 0.0, 5.0]
+  theta_eps_deg: 15.0
+  direct_reg_fc: 24
+  compensated_reg_fc: 41
 - object: prism_s80_h50
   approach: top
   fingers: [thumb, middle, ring, little]
   plan_dq: -0.167960058
   eps1_mm: 5.0
-  eps2_mm: 20.0
+  eps2_mm: 10.0
   eps1_capped: false
   eps2_capped: false
-  sector_eps1_mm: [10.0, 7.071, 5.0, 0.0, 10.0, 7.071, 5.0, 7.071]
-  sector_eps2_mm: [20.0, 18.028, 20.616, 22.361, 40.0, 38.079, 25.0, 21.213]
+  sector_eps1_mm: [10.0, 15.0, 5.0, 5.0, 10.0, 30.0, 25.0, 15.0]
+  sector_eps2_mm: [10.0, 15.0, 20.0, 20.0, 30.0, 30.0, 25.0, 15.0]
   theta_eps_deg: 17.0
-  direct_reg_fc: 14
-  compensated_reg_fc: 129
+  direct_reg_fc: 38
+  compensated_reg_fc: 68
 failures: []

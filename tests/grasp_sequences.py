@@ -303,8 +303,8 @@ def action_of(rule, error: PoseError, rotating: bool) -> str:
 
 # The errors behind the three decisions, checked against the real rules.
 SPHERE_NONE = estimate(0.0, 0.0)
-SPHERE_FINGERS = estimate(0.020, 0.0)
+SPHERE_FINGERS = estimate(0.018, 0.018)
 SPHERE_ARM = estimate(0.045, 0.0)
 BLOCK_NONE = estimate(0.0, 0.0, 0.0)
-BLOCK_FINGERS = estimate(0.0, 0.010, 0.0)
+BLOCK_FINGERS = estimate(0.0, 0.012, 0.0)
 BLOCK_ARM = estimate(0.0, 0.0, math.radians(30.0))

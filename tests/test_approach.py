@@ -2,7 +2,7 @@
 
 import pytest
 
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.robot.approach import FingerApproach
 from adagrasp_drake.control.finger_control import FingerCommand
 from adagrasp_drake.sim.scenario import ControllerOptions
 

@@ -18,7 +18,7 @@ from adagrasp_drake import objects
 
 from adagrasp_drake.objects import materials
 
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.robot.approach import FingerApproach
 from adagrasp_drake.robot import hand
 from adagrasp_drake.control.finger_control import (CONTACT, FREE, GRASP, MISSED, ControlGains,
                                            FingerCommand, default_contact_force)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from adagrasp_drake.grasp.forces import GraspForceError, grasp_forces
+from adagrasp_drake.grasp.forces import GraspForceError, grasp_forces, weight_held
 
 RADIUS = 0.036
 G = 9.81
@@ -160,3 +160,34 @@ def test_random_force_closure_grasps_are_held_with_the_lowest_largest_force():
         assert math.isfinite(result.max_normal_force)
         held += 1
     assert held >= 20
+
+
+def _pinch(half_width=0.02):
+    """Two fingertips squeezing a body along x through its centre of mass at the origin."""
+    points = np.array([[half_width, 0.0, 0.0], [-half_width, 0.0, 0.0]])
+    normals = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    return points, normals
+
+
+def test_a_pinch_holds_the_weight_exactly_when_its_capped_forces_give_enough_friction():
+    points, normals = _pinch()
+    mass, mu = 0.2, 0.5  # weight 1.962 N: friction 2 mu F >= m g needs F >= 1.962 N
+    assert weight_held(points, normals, mu, [2.1, 2.1], mass=mass, center=[0, 0, 0])
+    assert not weight_held(points, normals, mu, [1.8, 1.8], mass=mass, center=[0, 0, 0])
+    assert not weight_held(points, normals, mu, [2.1, 0.5], mass=mass, center=[0, 0, 0])
+
+
+def test_fingers_that_all_push_from_one_side_never_hold_the_weight():
+    points = np.array([[0.02, 0.0, 0.0], [0.02, 0.01, 0.0], [0.02, -0.01, 0.0]])
+    normals = np.tile([-1.0, 0.0, 0.0], (3, 1))
+    assert not weight_held(points, normals, 1.0, [10.0] * 3, mass=0.05, center=[0, 0, 0])
+
+
+def test_held_weight_refuses_bad_input_naming_the_field():
+    points, normals = _pinch()
+    with pytest.raises(ValueError, match="max_forces"):
+        weight_held(points, normals, 0.5, [1.0], mass=0.1, center=[0, 0, 0])
+    with pytest.raises(ValueError, match="max_forces"):
+        weight_held(points, normals, 0.5, [1.0, -1.0], mass=0.1, center=[0, 0, 0])
+    with pytest.raises(ValueError, match="mass"):
+        weight_held(points, normals, 0.5, [1.0, 1.0], mass=0.0, center=[0, 0, 0])

@@ -8,7 +8,8 @@ import pytest
 from adagrasp_drake import objects
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE
 from adagrasp_drake.grasp.forces import grasp_forces
-from adagrasp_drake.control.grasp_actions import commanded_grasp_force, remaining_grasp
+from adagrasp_drake.control.grasp_actions import remaining_grasp
+from adagrasp_drake.grasp.forces import commanded_grasp_force
 from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
 from adagrasp_drake.grasp.planning import grasp_quality, planned_grasp
 from adagrasp_drake.objects.pose import PoseError
@@ -153,7 +154,7 @@ def test_synchronised_lead_speeds_bring_the_fingers_to_their_contacts_together()
 
 
 def test_a_reach_command_slows_the_leads_of_the_fingers_nearer_their_contacts():
-    from adagrasp_drake.control.grasp_actions import OPEN_TIP
+    from adagrasp_drake.robot.approach import OPEN_TIP
     from adagrasp_drake.sim.diagram import build_grasp_diagram
     from adagrasp_drake.sim.scenario import Scenario
 

@@ -1,5 +1,5 @@
-"""Kinematic grasp simulation: plan reproduction, exact ray contacts, misses, interference and
-finger compensation."""
+"""Kinematic grasp simulation: the controller's sweeps from the open hand, contacts on the true
+surface, misses, interference, the commanded forces' hold, and finger compensation."""
 
 import dataclasses
 import math
@@ -10,29 +10,19 @@ from pydrake.math import RigidTransform
 
 from adagrasp_drake import objects
 
+from adagrasp_drake.grasp import finger_sweep
 from adagrasp_drake.robot import hand
-from adagrasp_drake.grasp.kinematic_grasp import (
-    OVERTRAVEL, GraspSimulator, simulate_grasp)
+from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator, simulate_grasp
 from adagrasp_drake.robot.finger_kinematics import FINGER, reachable_many
 from adagrasp_drake.grasp.planning import planned_grasp
 from adagrasp_drake.objects.pose import PoseError
 
 SPHERE = "sphere_d72"
+NAMES = [o.name for o in objects.catalog()]
 
 
 def _sphere():
     return objects.get(SPHERE), planned_grasp(SPHERE)
-
-
-def _ray_sphere(origin, direction, centre, radius):
-    """Smallest t >= 0 with |origin + t direction - centre| = radius (unit direction), or None."""
-    m = origin - centre
-    b = m @ direction
-    disc = b * b - (m @ m - radius * radius)
-    if disc < 0:
-        return None
-    t = -b - math.sqrt(disc)
-    return t if t >= 0 else None
 
 
 def _away_shift(finger_plan, distance):
@@ -42,95 +32,129 @@ def _away_shift(finger_plan, distance):
     return PoseError(distance * d_xy[0], distance * d_xy[1])
 
 
+def _random_shifts(seed: int, low: float, high: float, count: int):
+    """``count`` table-plane shifts of length uniform in [low, high] m, direction uniform."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        length, angle = rng.uniform(low, high), rng.uniform(0.0, 2.0 * math.pi)
+        yield PoseError(length * math.cos(angle), length * math.sin(angle))
+
+
 def _tip_in_base(plan, finger, tip_N):
     X_NB = plan.X_OP.multiply(hand.FINGER_BASES[finger])
     return X_NB.inverse().multiply(np.asarray(tip_N))
 
 
-@pytest.mark.parametrize("name", [SPHERE, "cuboid_40x60x200", "cylinder_d40_h200"])
-def test_direct_grasp_at_zero_error_reproduces_the_plan(name):
+@pytest.mark.parametrize("name", NAMES)
+def test_every_plan_at_zero_error_touches_with_every_finger_near_its_planned_contact(name):
     obj, plan = objects.get(name), planned_grasp(name)
     grasp = simulate_grasp(obj, plan, PoseError())
     assert grasp.region == "fc" and grasp.missed == () and grasp.replanned == ()
     for finger, contact in zip(plan.fingers, grasp.contacts):
-        np.testing.assert_allclose(contact.point, finger.E, atol=1e-12)
-        np.testing.assert_allclose(contact.normal, finger.d, atol=1e-12)
-        np.testing.assert_allclose(contact.tip_N, finger.tip_at_contact, atol=1e-12)
-    assert grasp.dq == pytest.approx(plan.dq, abs=1e-9)
+        # the fingertip capsule touches at or a little before the planned contact, not past it
+        assert np.linalg.norm(contact.point - finger.E) < 0.005
+        assert contact.normal @ finger.d > math.cos(math.radians(20.0))
+        along = (contact.tip_N - finger.tip_at_contact) @ finger.d
+        assert -0.006 < along <= finger_sweep.SWEEP_STEP + 1e-9
 
 
-def test_a_shift_away_from_a_finger_moves_its_contact_along_its_ray_to_the_exact_hit():
+def test_contacts_lie_on_the_true_surface_with_its_normal_where_the_fingertip_first_meets_it():
     obj, plan = _sphere()
+    simulator = GraspSimulator(obj, plan)
     checked = 0
-    for k, finger in enumerate(plan.fingers):
-        for distance in (0.001, 0.002, 0.004):
-            error = _away_shift(finger, distance)
-            contact = simulate_grasp(obj, plan, error).contacts[k]
+    for error in _random_shifts(5, 0.0, 0.015, 40):
+        centre_N = np.array([error.dx, error.dy, obj.radius])
+        for contact in simulator.simulate(error).contacts:
             if contact is None:
                 continue
-            centre_N = np.array([error.dx, error.dy, obj.radius])
-            t = _ray_sphere(finger.I, finger.d, centre_N, obj.radius)
-            s = np.linalg.norm(finger.E - finger.I)
-            assert s < t <= s + OVERTRAVEL  # the object moved away: beyond E, within the travel
-            hit_O = finger.I + t * finger.d - np.array([error.dx, error.dy, 0.0])
-            np.testing.assert_allclose(contact.point, hit_O, atol=1e-12)
             centre_O = np.array([0.0, 0.0, obj.radius])
-            np.testing.assert_allclose(contact.normal, (centre_O - hit_O) / obj.radius, atol=1e-12)
-            np.testing.assert_allclose(contact.tip_N, finger.tip_at_contact + (t - s) * finger.d,
-                                       atol=1e-12)
+            assert np.linalg.norm(contact.point - centre_O) == pytest.approx(obj.radius, abs=1e-9)
+            np.testing.assert_allclose(contact.normal, (centre_O - contact.point) / obj.radius,
+                                       atol=1e-9)
+            # the fingertip sphere (its spine's end) is at most one sample into the object
+            gap = np.linalg.norm(contact.tip_N - centre_N) - obj.radius - hand.FINGERTIP_RADIUS
+            assert -finger_sweep.SWEEP_STEP - 1e-9 <= gap or contact.normal[2] < -0.2
             checked += 1
-    assert checked > 0, "no finger kept its contact when the sphere moved away from it"
+    assert checked > 100
 
 
-def test_a_finger_that_runs_out_of_its_workspace_misses():
+def test_a_shift_away_from_a_finger_carries_its_touch_further_along_its_line():
     obj, plan = _sphere()
-    found = False
+    moved = 0
     for k, finger in enumerate(plan.fingers):
-        for distance in (0.001, 0.003, 0.006, 0.010):
-            error = _away_shift(finger, distance)
-            grasp = simulate_grasp(obj, plan, error)
-            centre_N = np.array([error.dx, error.dy, obj.radius])
-            t = _ray_sphere(finger.I, finger.d, centre_N, obj.radius)
-            s = np.linalg.norm(finger.E - finger.I)
-            if t is None or t > s + OVERTRAVEL:
+        base = simulate_grasp(obj, plan, PoseError()).contacts[k]
+        for distance in (0.002, 0.004):
+            contact = simulate_grasp(obj, plan, _away_shift(finger, distance)).contacts[k]
+            if contact is None:
                 continue
-            tip_N = finger.tip_at_contact + (t - s) * finger.d
-            if FINGER.is_reachable(_tip_in_base(plan, finger.finger, tip_N)):
-                continue
-            assert grasp.contacts[k] is None and finger.finger in grasp.missed
-            assert grasp.miss_reasons[grasp.missed.index(finger.finger)] == "out of reach"
-            assert grasp.region != "fc"
-            found = True
-    assert found, "no shift up to 10 mm took a finger out of its workspace"
+            advance = (contact.tip_N - base.tip_N) @ finger.d
+            d_xy = np.hypot(finger.d[0], finger.d[1])
+            assert 0.3 * distance * d_xy < advance < 2.0 * distance + finger_sweep.SWEEP_STEP
+            moved += 1
+    assert moved > 0, "no finger kept its contact when the sphere moved away from it"
 
 
-def test_a_finger_whose_line_meets_nothing_within_the_overtravel_misses():
+def test_a_finger_stopped_by_its_workspace_or_its_travel_misses_and_says_which():
     obj, plan = _sphere()
-    finger = plan.fingers[0]
-    grasp = simulate_grasp(obj, plan, _away_shift(finger, 0.045))
-    assert grasp.contacts[0] is None
-    assert grasp.miss_reasons[grasp.missed.index(finger.finger)] == "no hit"
+    reasons = set()
+    for k, finger in enumerate(plan.fingers):
+        for distance in (0.005, 0.010, 0.020, 0.045):
+            grasp = simulate_grasp(obj, plan, _away_shift(finger, distance))
+            if grasp.contacts[k] is not None:
+                continue
+            reason = grasp.miss_reasons[grasp.missed.index(finger.finger)]
+            R, p = GraspSimulator(obj, plan)._X_BN[k]
+            start = R @ (finger.tip_at_contact - np.linalg.norm(finger.E - finger.I) * finger.d) + p
+            path = finger_sweep.sweep(start, R @ finger.d, np.linalg.norm(finger.E - finger.I)
+                                      + GraspSimulator(obj, plan).overtravel)
+            assert reason == ("out of reach" if path.blocked else "no hit")
+            reasons.add(reason)
+    assert reasons == {"out of reach", "no hit"}
 
 
-def test_the_object_shifted_into_the_palm_is_out():
+def test_fewer_than_two_fingers_touching_or_the_palm_in_the_object_is_out():
     obj, plan = _sphere()
     # The palm alone, its box 10 mm beside the sphere along +x (palm frame = object axes).
     centre, size = hand.PALM_BOX
     x0 = obj.radius + size[0] / 2 - centre[0] + 0.010
     palm_only = dataclasses.replace(plan, X_OP=RigidTransform([x0, 0.0, 0.0]), fingers=())
-    assert simulate_grasp(obj, palm_only, PoseError()).region == "grasp"
-    assert simulate_grasp(obj, palm_only, PoseError(-0.020, 0.0)).region == "grasp"
-    assert simulate_grasp(obj, palm_only, PoseError(0.012, 0.0)).region == "out"
-    assert simulate_grasp(obj, palm_only, PoseError(0.020, 0.005)).region == "out"
+    simulator = GraspSimulator(obj, palm_only)
+    assert simulator.simulate(PoseError()).region == "out"  # no finger touches
+    assert not simulator.descent_interferes(PoseError(-0.020, 0.0))
+    assert simulator.descent_interferes(PoseError(0.012, 0.0))
+    assert simulator.descent_interferes(PoseError(0.020, 0.005))
 
 
-def test_an_object_shifted_onto_a_fingertip_start_is_out_unless_the_finger_follows_it():
+def test_a_link_that_meets_the_object_before_its_fingertip_makes_the_grasp_out():
+    obj, plan = objects.get("cylinder_d40_h200"), planned_grasp("cylinder_d40_h200")
+    simulator = GraspSimulator(obj, plan)
+    found = 0
+    for error in _random_shifts(2, 0.005, 0.025, 200):
+        grasp = simulator.simulate(error)
+        if "link" not in grasp.miss_reasons:
+            continue
+        assert grasp.region == "out"
+        k = plan.finger_names.index(grasp.missed[grasp.miss_reasons.index("link")])
+        # brute force on the finger's own path: a link point within its radius of the object
+        # at a sample no later than the first at which a fingertip point is within its own
+        points, _, _ = simulator._planned_sweeps[k]
+        p_O = points - [error.dx, error.dy, 0.0]
+        gap = obj.signed_distance(p_O.reshape(-1, 3)).reshape(p_O.shape[:2]) - finger_sweep.RADII
+        tip_first = np.flatnonzero((gap[:, finger_sweep.IS_TIP] <= 0).any(axis=1))
+        link_first = np.flatnonzero((gap[:, ~finger_sweep.IS_TIP] <= 0).any(axis=1))
+        assert len(link_first) and (not len(tip_first) or link_first[0] <= tip_first[0])
+        found += 1
+    assert found >= 3
+
+
+def test_contacts_in_force_closure_whose_commanded_forces_cannot_hold_the_weight_are_no_fc():
     obj, plan = _sphere()
-    finger = plan.fingers[0]
-    s = np.linalg.norm(finger.E - finger.I)
-    toward = _away_shift(finger, -(s + 0.005))
-    assert simulate_grasp(obj, plan, toward).region == "out"
-    assert simulate_grasp(obj, plan, toward, estimate=toward).region != "out"
+    light = simulate_grasp(obj, plan, PoseError())
+    heavy_obj = dataclasses.replace(obj, density=obj.density * 200.0)  # about 40 kg
+    heavy = simulate_grasp(heavy_obj, plan, PoseError())
+    assert light.region == "fc"
+    assert heavy.dq == pytest.approx(light.dq, abs=1e-9) and heavy.dq < 0.0
+    assert heavy.region == "grasp"
 
 
 def _errors_without_replanning(simulator, rotating):
@@ -145,22 +169,20 @@ def _errors_without_replanning(simulator, rotating):
 
 
 @pytest.mark.parametrize("name", [SPHERE, "cylinder_d40_h200", "cuboid_40x60x200"])
-def test_compensation_with_the_true_error_reproduces_the_plan_moved_with_the_object(name):
+def test_compensation_with_the_true_error_touches_near_the_plans_contacts_moved_with_the_object(
+        name):
     obj, plan = objects.get(name), planned_grasp(name)
     simulator = GraspSimulator(obj, plan)
     errors = list(_errors_without_replanning(simulator, obj.rotating))
     assert errors, "every small error needed a replanned finger"
     for error in errors[:3]:
         grasp = simulator.simulate(error, estimate=error)
-        assert grasp.missed == () and grasp.replanned == ()
-        X_NO = error.transform()
+        assert grasp.region == "fc" and grasp.missed == () and grasp.replanned == ()
         for finger, contact in zip(plan.fingers, grasp.contacts):
-            # in the true frame the plan's own contacts; in the nominal frame moved with the object
-            np.testing.assert_allclose(contact.point, finger.E, atol=1e-12)
-            np.testing.assert_allclose(contact.normal, finger.d, atol=1e-12)
-            np.testing.assert_allclose(X_NO.multiply(contact.point), X_NO.multiply(finger.E),
-                                       atol=1e-12)
-        assert grasp.dq == pytest.approx(plan.dq, abs=1e-9)
+            # in the true frame near the plan's own contacts (the lines moved with the object;
+            # the fingers still start from the open hand, which did not)
+            assert np.linalg.norm(contact.point - finger.E) < 0.005
+            assert contact.normal @ finger.d > math.cos(math.radians(20.0))
 
 
 def test_a_replanned_target_is_the_nearest_reachable_surface_point():
@@ -213,6 +235,10 @@ def test_bad_arguments_are_refused_with_the_field_named():
         simulate_grasp(objects.get("sphere_d50"), plan, PoseError())
     with pytest.raises(ValueError, match="overtravel"):
         simulate_grasp(obj, plan, PoseError(), overtravel=-0.01)
+    with pytest.raises(ValueError, match="refined_overtravel"):
+        GraspSimulator(obj, plan, refined_overtravel=math.nan)
+    with pytest.raises(ValueError, match="descent"):
+        GraspSimulator(obj, plan, descent=-0.001)
     with pytest.raises(ValueError, match=r"error\.dx"):
         simulate_grasp(obj, plan, PoseError(math.nan, 0.0))
     with pytest.raises(ValueError, match="estimate"):

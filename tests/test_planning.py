@@ -76,7 +76,11 @@ def test_the_first_object_in_the_catalog_of_each_of_the_six_shape_families_is_re
 @pytest.mark.slow
 @pytest.mark.parametrize("name", FAMILY_FIRSTS)
 def test_the_shipped_plan_is_the_planners_for_the_first_object_of_each_shape_family(name):
-    assert plan_difference(shipped_plans()[name], plan_grasp(objects.get(name))) is None
+    # the planner's best plan whose palm pose the arm reaches at the default placement
+    from adagrasp_drake.sim.diagram import default_reachability
+
+    plan = plan_grasp(objects.get(name), palm_reachable=default_reachability(name))
+    assert plan_difference(shipped_plans()[name], plan) is None
 
 
 def test_sphere_contacts_push_through_its_centre():
@@ -189,7 +193,8 @@ def test_plans_check_passes_the_planners_plan_and_names_an_object_whose_plan_mov
     assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 0
     assert "1 planned again: each shipped plan is the planner's" in capsys.readouterr().out
     real = planning.plan_grasp
-    monkeypatch.setattr(planning, "plan_grasp", lambda obj: replace(real(obj), dq=-1.0))
+    monkeypatch.setattr(planning, "plan_grasp",
+                        lambda obj, **kw: replace(real(obj, **kw), dq=-1.0))
     assert cli.main(["plans", "--check", "--objects", "sphere_d40"]) == 1
     error = capsys.readouterr().err
     assert "1 of 1 shipped plans differ from the planner's: sphere_d40: dq differs by" in error

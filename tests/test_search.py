@@ -57,7 +57,7 @@ def test_without_misses_the_search_moves_least_along_what_the_contacts_leave_ope
     assert abs(found.error.dy) < 5e-4 and abs(found.error.dtheta) < math.radians(0.5)
 
 
-@pytest.mark.parametrize("name", ["cylinder_d40_h200", "cuboid_50x50x100"])
+@pytest.mark.parametrize("name", ["cylinder_d30_h100", "cuboid_50x50x100"])
 def test_on_random_poses_the_refused_contacts_lead_the_search_towards_the_true_pose(name):
     """Poses drawn at random (shift 5-20 mm in any direction, turns within ±20°) until six give
     contacts the estimator refuses; the search pose must agree with the evidence and bring the
@@ -65,7 +65,7 @@ def test_on_random_poses_the_refused_contacts_lead_the_search_towards_the_true_p
     obj, plan = objects.get(name), planned_grasp(name)
     rng = np.random.default_rng(11)
     residual, before = [], []
-    for _ in range(300):
+    for _ in range(2000):  # the Φ30 cylinder's estimate is refused on about 1 % of them
         length, angle = rng.uniform(0.005, 0.020), rng.uniform(0.0, 2 * math.pi)
         turn = 0.0 if obj.rotating else math.radians(rng.uniform(-20.0, 20.0))
         true = PoseError(length * math.cos(angle), length * math.sin(angle), turn)

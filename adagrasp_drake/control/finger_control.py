@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from adagrasp_drake.control.approach import FingerApproach, check_positive
+from adagrasp_drake.robot.approach import FingerApproach, check_positive
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.finger_kinematics import FINGER, UnreachableError
 
@@ -63,7 +63,7 @@ MODES = ("idle", "reach", "grasp", "retract")
 FREE, CONTACT, GRASP, MISSED = 0, 1, 2, -1
 """Values of the state function ``s_i``."""
 
-MAX_FINGERTIP_FORCE = 10.0
+MAX_FINGERTIP_FORCE = hand.MAX_FINGERTIP_FORCE
 """The fingertip force limit of the hand, N."""
 
 _STANDARD_GRAVITY = 9.81

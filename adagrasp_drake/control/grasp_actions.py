@@ -22,31 +22,21 @@ from adagrasp_drake.grasp import forces
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.arm_ik import solve_palm_pose
 from adagrasp_drake.robot.arm_motion import straight_palm_waypoints
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.robot.approach import OPEN_JOINTS, OPEN_TIP, FingerApproach
 from adagrasp_drake.control.finger_control import (
-    MAX_FINGERTIP_FORCE,
     FingerCommand,
     default_contact_force,
 )
 from adagrasp_drake.control.messages import HandCommand
-from adagrasp_drake.grasp.forces import GraspForceError
+from adagrasp_drake.grasp.forces import GraspForceError, commanded_grasp_force
 from adagrasp_drake.grasp.kinematic_grasp import ApproachLine, GraspSimulator
-from adagrasp_drake.robot.finger_kinematics import FINGER, reachable_many
+from adagrasp_drake.robot.finger_kinematics import reachable_many
 from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.grasp.planning import GraspPlan, grasp_quality, inside_a_face
 from adagrasp_drake.objects.pose import PoseError
 from adagrasp_drake.robot.joints import ARM_JOINTS
 from adagrasp_drake.sensing.search import SweptPath
 
-OPEN_FLEX = 0.03
-"""How far the open hand's proximal and middle joints stay flexed from their lower limits, rad:
-a finger held exactly straight sits on the edge of its workspace, where the measured joints
-(a hair past the limit) have no inverse kinematics. Each 0.01 rad costs a fingertip about 1.7 mm
-of clearance from the object."""
-OPEN_JOINTS = (0.0, hand.PROXIMAL_LIMITS[0] + OPEN_FLEX, hand.MIDDLE_LIMITS[0] + OPEN_FLEX)
-"""Abduction, proximal, middle angles (rad) of the open hand: nearly straight fingers."""
-OPEN_TIP = FINGER.forward(np.array(OPEN_JOINTS))
-"""A finger's fingertip centre in the open hand, in its base frame (m; the same for all)."""
 PROBE_ANGLE = math.radians(30.0)
 """A probe's surface normal differs from every planned contact normal by at least this, rad."""
 PROBE_DISTANCE = 0.010
@@ -96,12 +86,6 @@ def synchronised_lead_speeds(leads, lines, lead_speed: float, speed: float) -> l
             for lead, t in zip(leads, spare)]
 
 
-def commanded_grasp_force(force: float, scale: float, minimum: float) -> float:
-    """A planned grasp force (N) as commanded: times ``scale``, at least ``minimum`` (N), at most
-    the fingertip limit."""
-    return float(np.clip(scale * force, minimum, MAX_FINGERTIP_FORCE))
-
-
 def remaining_grasp(obj: ObjectModel, fingers, lines, dropped, *, grasp_force_scale: float,
                     min_grasp_force: float) -> RemainingGrasp:
     """The :class:`RemainingGrasp` of the plan fingers ``fingers`` on their approach ``lines``
@@ -131,7 +115,7 @@ class GraspActions:
     """The supervisor's toolkit for one planned grasp (see the module docstring).
 
     ``approach`` gives the fingers' forces, speeds and overtravel
-    (:class:`~adagrasp_drake.control.approach.FingerApproach`); ``together``: reaching fingers
+    (:class:`~adagrasp_drake.robot.approach.FingerApproach`); ``together``: reaching fingers
     are timed to arrive together (the state-function strategies; the impedance baseline keeps
     its plain approach).
     """

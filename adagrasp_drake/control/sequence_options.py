@@ -6,6 +6,8 @@ and ``yaml_load_typed`` read the fields' real types.
 
 from dataclasses import dataclass
 
+from adagrasp_drake.robot.approach import APPROACH_HEIGHT
+
 
 @dataclass
 class SequenceOptions:
@@ -24,7 +26,7 @@ class SequenceOptions:
     paper reports: a larger push leaves the estimate stale).
     """
 
-    approach_height_mm: float = 60.0
+    approach_height_mm: float = APPROACH_HEIGHT * 1000.0
     palm_speed_mm_s: float = 60.0
     lift_mm: float = 100.0
     hold_s: float = 1.0

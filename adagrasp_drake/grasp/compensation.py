@@ -25,6 +25,9 @@ from adagrasp_drake.objects.pose import PoseError
 
 ACTIONS = ("none", "fingers", "arm")
 
+RING_SHARE = 0.9
+"""The share of reg_fc squares a ring of shifts needs (one failing square among three or more is
+let pass too)."""
 SECTOR_WIDTH_DEG = 45.0
 """Width of the shift-direction sectors of the table's rules, degrees."""
 THETA_EPS_STEP_DEG = 1.0
@@ -77,6 +80,7 @@ class CompensationTable:
     sector_directions_deg: list[float] = field(default_factory=list)
     sector_width_deg: float = SECTOR_WIDTH_DEG
     theta_step_deg: float = THETA_EPS_STEP_DEG
+    ring_share: float = RING_SHARE
     objects: list[ObjectCompensation] = field(default_factory=list)
     failures: list[PlanFailure] = field(default_factory=list)
 
@@ -97,27 +101,36 @@ _HEADER = """\
 # (adagrasp_drake.grasp.thresholds.compensation_table; load with
 # adagrasp_drake.grasp.compensation.load_compensation_table). Do not edit by hand.
 #
-# For each object that plans, its planned grasp (adagrasp_drake.grasp.planning.planned_grasp) is
-# simulated kinematically (adagrasp_drake.grasp.kinematic_grasp, overtravel {overtravel_mm:g} mm) on
-# a grid of object shifts: square centres every {step_mm:g} mm over [-{range_mm:g}, {range_mm:g}] mm
-# in x and y, at zero angle error. Two maps: "direct" (fingers follow the planned lines) and
-# "compensated" (finger targets replanned with the estimate equal to the true error; out-of-reach
-# targets moved to the nearest reachable surface point, a finger without one left open). A square
-# is reg_fc when the hand does not interfere with the object, every finger with a target touches
-# and the contacts' Q-distance is < 0. Only squares with dp = sqrt(dx^2 + dy^2) <= {range_mm:g} mm
-# count.
-#   eps1_mm: the largest square-centre dp such that every square with dp <= it is reg_fc in the
-#            direct map (no compensation needed up to eps1).
-#   eps2_mm: the largest dp >= eps1 such that every square with eps1 < dp <= it is reg_fc in the
-#            compensated map (finger compensation suffices); beyond it the arm moves.
-#   *_capped: no square within the range failed: the true value is at least the number given.
+# For each object that plans, its planned grasp (adagrasp_drake.grasp.planning.planned_grasp, the
+# plan a trial at the default placement uses) is simulated kinematically
+# (adagrasp_drake.grasp.kinematic_grasp) on a grid of object shifts: square centres every
+# {step_mm:g} mm over [-{range_mm:g}, {range_mm:g}] mm in x and y, at zero angle error. The model
+# follows the controller: the open hand comes down onto the planned palm pose, then each finger
+# sweeps its capsules from the open hand along its approach line, {overtravel_mm:g} mm past the
+# expected contact, and stops where its fingertip first meets the object. Two maps: "direct"
+# (the planned lines) and "compensated" (the lines moved by an estimate equal to the true error,
+# the shorter refined overtravel; out-of-reach targets moved to the nearest reachable surface
+# point, a finger without one left open). A square is reg_fc when neither the palm nor an open
+# finger meets the object in the descent, no finger link meets it before its fingertip, at least
+# two fingers touch, their contacts are in force closure (Q-distance < 0) and the fingers'
+# commanded grasp forces can hold the object's weight there. Only squares with
+# dp = sqrt(dx^2 + dy^2) <= {range_mm:g} mm count; they are grouped in rings of dp one step wide:
+# the centre square, then
+# (0, {step_mm:g}], ({step_mm:g}, {step2_mm:g}] ... mm. A ring passes when at least
+# {share_pct:g} % of its squares are reg_fc, or all but one of three or more (one bad square does
+# not cap a range).
+#   eps1_mm: the largest ring radius such that the centre square is reg_fc and every ring within
+#            it passes in the direct map (no compensation needed up to eps1).
+#   eps2_mm: the largest radius >= eps1 such that every ring beyond eps1 and within it passes in
+#            the compensated map (finger compensation suffices); beyond it the arm moves.
+#   *_capped: every ring within the range passed: the true value is at least the number given.
 #   sector_eps1_mm, sector_eps2_mm: the same on the squares whose shift direction lies within
 #            {half_width:g} deg of each of sector_directions_deg (nominal object frame; the centre
-#            square belongs to every sector).
+#            square belongs to every sector); the decision uses the sector of the estimated shift.
 #   theta_eps_deg (non-rotating bodies): the largest |dtheta| on a {theta_step_deg:g} deg grid such
 #            that the zero-shift direct grasp is reg_fc at every angle of both signs up to it.
 #   direct_reg_fc, compensated_reg_fc: reg_fc squares of each map (of all squares of the grid).
-# Values are square-centre distances, so they move in steps of the grid (0, 5, 7.07, 10 ... mm).
+# Values are ring radii, so they move in steps of the grid ({step_mm:g} mm).
 """
 
 
@@ -127,6 +140,7 @@ def compensation_yaml(table: CompensationTable, command: str = COMPENSATION_COMM
 
     header = _HEADER.format(command=command, overtravel_mm=table.overtravel_mm,
                             step_mm=table.step_mm, range_mm=table.range_mm,
+                            step2_mm=2 * table.step_mm, share_pct=100 * table.ring_share,
                             half_width=table.sector_width_deg / 2,
                             theta_step_deg=table.theta_step_deg)
     return header + yaml_dump_typed(table)

@@ -20,10 +20,17 @@ import numpy as np
 from scipy.optimize import linprog
 
 from adagrasp_drake.grasp.quality import _as_float_array, _as_scalar, primitive_wrenches
+from adagrasp_drake.robot.hand import MAX_FINGERTIP_FORCE
 
 _HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-9, "dual_feasibility_tolerance": 1e-9}
 _TIE_SLACK = 1e-9
 """Relative slack on the largest normal force while the second LP minimises the total."""
+
+
+def commanded_grasp_force(force: float, scale: float, minimum: float) -> float:
+    """A planned grasp force (N) as the controller commands it: times ``scale``, at least
+    ``minimum`` (N), at most the fingertip limit."""
+    return float(np.clip(scale * force, minimum, MAX_FINGERTIP_FORCE))
 
 
 class GraspForceError(ValueError):
@@ -156,3 +163,34 @@ def _raise_infeasible(wrenches, count, load, mass, safety_factor, max_force, min
         f"the contacts cannot balance {held} within their friction cones at any normal forces "
         "(not force closure)"
     )
+
+
+
+def weight_held(points, normals, mu, max_forces, *, mass, center,
+                gravity=(0.0, 0.0, -9.81), n_edges=8) -> bool:
+    """Whether contacts whose normal forces are capped finger by finger hold the object's weight.
+
+    ``max_forces`` (N,) caps each contact's normal force (N): a force-coordination finger presses
+    with at most its commanded grasp force. True when contact forces in the friction cones (the
+    cone edges of :func:`grasp_forces`), each within its cap, balance the weight ``mass`` (kg) at
+    ``center`` (m) in force and torque: one feasibility LP. ``points``, ``normals`` and ``mu`` as
+    :func:`grasp_forces`; raises ValueError naming the field for bad input.
+    """
+    mass = _as_scalar("mass", mass, low=0.0, low_inclusive=False)
+    center = _as_float_array("center", center, (3,))
+    points = _as_float_array("points", points, (None, 3))
+    caps = _as_float_array("max_forces", max_forces, (len(points),))
+    if not np.all(caps >= 0.0):
+        raise ValueError(f"max_forces must be >= 0 N, got {caps.tolist()!r}")
+    length = float(np.sqrt(np.einsum("ij,ij->i", points - center, points - center).max())) or 1.0
+    wrenches = primitive_wrenches(points, normals, mu, center=center, torque_scale=1.0 / length,
+                                  n_edges=n_edges)
+    load = np.zeros(6)
+    load[:3] = -mass * _as_float_array("gravity", gravity, (3,))
+    sums = np.kron(np.eye(len(points)), np.ones(n_edges))
+    result = linprog(np.zeros(len(wrenches)), A_ub=sums, b_ub=caps, A_eq=wrenches.T, b_eq=load,
+                     bounds=[(0.0, None)] * len(wrenches), method="highs",
+                     options=_HIGHS_OPTIONS)
+    if result.status not in (0, 2):
+        raise RuntimeError(f"the held-weight LP failed: {result.message}")
+    return result.status == 0

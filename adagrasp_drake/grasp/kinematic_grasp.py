@@ -1,37 +1,38 @@
 """Kinematic grasp simulation: where planned fingers touch an object that is not where expected.
 
-This is the paper's kinematic grasp simulation, the model behind the grasp-quality maps
-(:mod:`adagrasp_drake.grasp.maps`). The hand stands still at the planned palm pose ``plan.X_OP``
-in the *nominal* object frame N; the object stands at its true pose ``X_NO = error.transform()``.
-Each finger moves its contact point on a straight line from ``I_i`` along ``d_i`` (through ``E_i``
-and on for ``overtravel``) until it meets the true surface, found exactly with
-:meth:`ObjectModel.ray_intersection` on the line carried into the true frame O. The finger
-translates along the line, so its tip centre at the hit is ``tip_at_contact + (hit - E_i)``; if
-that point is outside the finger's workspace, or the line meets nothing within its travel, the
-finger *misses*. No dynamics: a touching finger does not push the object.
+This is the kinematic grasp behind the grasp-quality maps (:mod:`adagrasp_drake.grasp.maps`),
+built to predict what the force-coordination grasp in the simulator does. The hand stands at
+the planned palm pose ``plan.X_OP`` in the *nominal* object frame N; the object stands at its
+true pose ``X_NO = error.transform()`` on the table (``z = 0`` in N). The model follows the
+controller: the palm comes straight down from :data:`~adagrasp_drake.robot.approach.APPROACH_HEIGHT`
+above its pose with the hand open; then every planned finger sweeps the path the finger
+controller gives it (:mod:`adagrasp_drake.grasp.finger_sweep`: from the open hand by a linear
+joint motion to the start of its approach line ``I_i``, along the line through ``E_i`` and on by
+the overtravel) until its fingertip capsule meets the true object. There it stops (a touch
+holds the finger in the pre-grasp); the contact is the object's surface point nearest the
+fingertip's spine, with the normal there. A finger whose path ends (the overtravel, the
+workspace edge, the table) without a touch *misses*. No dynamics: a touching finger does not
+push the object, and the grasp forces are not modelled.
 
 With an ``estimate`` of the error (finger compensation) every line is first moved with the
-estimated object, ``E' = T(ê) E``, ``d' = R(ê) d``, ``I' = T(ê) I`` (tip targets likewise). A
-replanned line whose tip target or start lies outside the workspace is replaced by one to the
-nearest surface point of the estimated object whose tip centre ``p + r n`` and start
-``p + (r + s) n`` are both reachable (``r`` the fingertip radius, ``s`` the finger's planned
-approach distance, ``n`` the outward normal): a local search described in
+estimated object, ``E' = T(ê) E``, ``d' = R(ê) d``, ``I' = T(ê) I``; the fingers sweep from the
+open hand again, with the shorter overtravel of a pre-grasp aimed by an estimate. A replanned
+line whose tip target or start lies outside the workspace is replaced by one to the nearest
+surface point of the estimated object whose tip centre ``p + r n`` and start ``p + (r + s) n``
+are both reachable (``r`` the fingertip radius, ``s`` the finger's planned approach distance,
+``n`` the outward normal): a local search described in
 :meth:`GraspSimulator.nearest_reachable_line`. A finger for which the search finds no such point
 is *dropped*: it stays open and the grasp goes on with the others.
 
-Regions: "out" on interference (below), else "fc" when every finger that has a target touches
-and the Q-distance of the contacts is negative, else "grasp".
-
-Interference (region "out"): the palm and thumb-mount boxes, sampled on their surfaces at
-:data:`PALM_SAMPLE_SPACING`, against the true object's signed distance (a sample inside, or the
-object's centre of mass inside a box), and each fingertip at its start: the spine point
-``I_i - r d_i`` (the fingertip capsule's point nearest the object, as the planner places it) and
-the tip centre ``tip_at_contact + (I_i - E_i)``, each a sphere of radius ``r`` that must not
-overlap the true object. On a flat face that is "``I_i`` inside the object"; testing ``I_i``
-itself against the fingertip radius would reject the plan at zero error, whose approach
-distances can be shorter than ``r``. The table and the finger links are not checked (they do not
-move relative to each other here). Contacts and dq are computed for "out" grasps too. All lengths
-in m, angles in rad.
+Regions: "out" when the hand interferes with the object (the palm or thumb-mount box, sampled on
+its surfaces at :data:`PALM_SAMPLE_SPACING`, or an open finger meets it during the descent; a
+finger's proximal or middle link meets it before that finger's fingertip does: links have no
+touch sensing and would push it) or fewer than two fingers touch; else "fc" when the contacts
+made are in force closure (Q-distance < 0) *and* hold the object's weight with normal forces no
+larger than the fingers' commanded grasp forces (:func:`~adagrasp_drake.grasp.forces.weight_held`:
+four fingers wrapping a sphere from one side are in force closure, but only with forces the
+force-coordination grasp never commands; it drops such spheres); else "grasp". All lengths in
+m, angles in rad.
 """
 
 from __future__ import annotations
@@ -41,25 +42,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adagrasp_drake.grasp import finger_sweep
+from adagrasp_drake.grasp.forces import commanded_grasp_force, weight_held
 from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.approach import APPROACH_HEIGHT, FingerApproach
 from adagrasp_drake.robot.finger_kinematics import reachable_many
 from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.grasp.planning import GraspPlan, grasp_quality
 from adagrasp_drake.objects.pose import PoseError
 
-MISS_REASONS = ("no hit", "out of reach")
-"""Why a finger misses: its line meets the true surface not at all, only beyond the overtravel,
-or from inside; its tip centre at the hit is outside the workspace."""
+MISS_REASONS = ("no hit", "out of reach", "table", "link")
+"""Why a finger makes no contact: its path ends without a touch; the workspace edge stops it
+first; the table does; a link other than the fingertip meets the object first (region "out")."""
 
 REGIONS = ("out", "grasp", "fc")
-"""The regions of a grasp: interference ("out"); contacts without force closure or with a finger
-missing ("grasp"); every finger that has a target in contact and ``dq < 0`` ("fc")."""
+"""The regions of a grasp: interference or fewer than two fingers touching ("out"); contacts
+without force closure ("grasp"); contacts with ``dq < 0`` ("fc")."""
 
-OVERTRAVEL = 0.02
-"""The quality maps' travel past the expected contact before a finger counts as missed, m: the
-maps, the robust quality and the compensation table read it from here. A simulated trial's
-fingers go 30 mm past (``FingerApproach.overtravel`` in the control layer, which also gives
-the trial's own kinematic replanning); the two figures differ today."""
+OVERTRAVEL = FingerApproach.overtravel
+"""The fingers' travel past the expected contact before they count as missed, m: the
+controller's (``FingerApproach.overtravel``); a compensated grasp uses
+``FingerApproach.refined_overtravel``, as the controller does after an estimate."""
+REFINED_OVERTRAVEL = FingerApproach.refined_overtravel
+DESCENT_STEP = 0.005
+"""Spacing of the open hand's checked heights in its descent onto the planned pose, m."""
 
 PALM_SAMPLE_SPACING = 0.004
 """Largest spacing of the samples on the palm and thumb-mount box surfaces, m. A Φ40 mm sphere
@@ -94,8 +100,8 @@ class KinematicGrasp:
 
     ``contacts`` has one entry per planned finger (``fingers``), None where the finger has no
     contact: it ``missed`` (with the reason in ``miss_reasons``, :data:`MISS_REASONS`), or
-    compensation found no reachable target for it and left it out of the grasp (``dropped``: the
-    grasp then goes on with the other fingers, which are all its region asks for).
+    compensation found no reachable target for it and left it out of the grasp (``dropped``).
+    Either way the grasp goes on with the fingers that touched.
     ``dq`` is the Q-distance of the contacts made (true object frame, the object's fingertip
     friction, centre of mass and torque scale 1/ρ); ``math.inf`` when fewer than two fingers made
     contact (no grasp to rate). ``region`` is one of :data:`REGIONS`. ``replanned`` names the
@@ -191,22 +197,28 @@ def _tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class GraspSimulator:
     """The kinematic grasp of one plan on one object, prepared for many pose errors.
 
-    Precomputes the palm samples in N, the finger base frames and the nominal approach lines, so a
-    grasp-quality map pays for them once; :meth:`simulate_many` checks the interference of all its
-    errors in one vectorised pass. ``overtravel`` (m, >= 0) is the travel past ``E_i`` before a
-    finger counts as missed. Raises ``ValueError`` if the plan is for another object or
-    ``overtravel`` is negative or NaN.
+    Precomputes the palm samples in N, the finger base frames, the nominal approach lines, the
+    open hand's descent and the planned lines' sweeps, so a grasp-quality map pays for them once.
+    ``overtravel`` and ``refined_overtravel`` (m, >= 0) are the travel past ``E_i`` before a
+    finger counts as missed in a direct and in a compensated grasp; ``descent`` (m, >= 0) how far
+    the open hand comes down onto the planned pose. Raises ``ValueError`` if the plan is for
+    another object or a length is negative or NaN.
     """
 
-    def __init__(self, obj: ObjectModel, plan: GraspPlan, *, overtravel: float = OVERTRAVEL):
+    def __init__(self, obj: ObjectModel, plan: GraspPlan, *, overtravel: float = OVERTRAVEL,
+                 refined_overtravel: float = REFINED_OVERTRAVEL,
+                 descent: float = APPROACH_HEIGHT):
         if plan.object_name != obj.name:
             raise ValueError(f"plan is for {plan.object_name!r}, not for the object {obj.name!r}")
-        if (isinstance(overtravel, bool) or not isinstance(overtravel, (int, float))
-                or not math.isfinite(overtravel) or overtravel < 0.0):
-            raise ValueError(f"overtravel must be a finite number >= 0 m, got {overtravel!r}")
+        for name, value in (("overtravel", overtravel), ("refined_overtravel", refined_overtravel),
+                            ("descent", descent)):
+            if (isinstance(value, bool) or not isinstance(value, (int, float))
+                    or not math.isfinite(value) or value < 0.0):
+                raise ValueError(f"{name} must be a finite number >= 0 m, got {value!r}")
         self.obj = obj
         self.plan = plan
         self.overtravel = float(overtravel)
+        self.refined_overtravel = float(refined_overtravel)
         self.radius = hand.FINGERTIP_RADIUS
         self.fingers = plan.finger_names
         X_NP = plan.X_OP
@@ -232,6 +244,18 @@ class GraspSimulator:
         self._s = np.array([line.s for line in self._lines])
         self._E = np.array([line.E for line in self._lines]).reshape(-1, 3)
         self._probe_cache: tuple[np.ndarray, np.ndarray] | None = None
+        heights = np.arange(0.0, float(descent) + 1e-9, DESCENT_STEP)
+        fingers_N = np.vstack([np.zeros((0, 3))] + [(finger_sweep.open_hand_points() - p) @ R
+                                                    for R, p in self._X_BN])
+        open_hand = np.vstack([self._palm_N, fingers_N])
+        radii = np.concatenate([np.zeros(len(self._palm_N)),
+                                np.tile(finger_sweep.RADII, len(self._X_BN))])
+        self._descent = (np.vstack([open_hand + [0.0, 0.0, h] for h in heights]),
+                         np.tile(radii, len(heights)))
+        self._planned_sweeps = self._sweeps(self._lines, self.overtravel)
+        self._grasp_forces = [commanded_grasp_force(f.force, FingerApproach.grasp_force_scale,
+                                                    FingerApproach.min_grasp_force)
+                              for f in plan.fingers]
 
     @property
     def lines(self) -> tuple[ApproachLine, ...]:
@@ -239,12 +263,6 @@ class GraspSimulator:
         return self._lines
 
     # --- reachability and lines ------------------------------------------------------------
-
-    def reachable(self, k: int, tips_N) -> np.ndarray:
-        """Whether finger ``k`` of the plan can put its tip centre at each of ``tips_N`` ((N, 3)
-        or (3,), N frame, m): ``FINGER.is_reachable`` in the finger's base frame, vectorised."""
-        R, p = self._X_BN[k]
-        return reachable_many(np.asarray(tips_N, float).reshape(-1, 3) @ R.T + p)
 
     def _reachable_each(self, tips_N: list[np.ndarray]) -> np.ndarray:
         """Whether finger ``k`` can reach ``tips_N[k]`` ((M, 3), N frame), for every finger at
@@ -356,125 +374,126 @@ class GraspSimulator:
         lines = [nearest.get(k) if not ok[k] else line for k, line in enumerate(moved)]
         return lines, tuple(self.fingers[k] for k in replan)
 
-    # --- interference ----------------------------------------------------------------------
+    # --- the sweeps ---------------------------------------------------------------------------
 
-    def _points_interfere(self, points_N: np.ndarray, errors: list[PoseError],
-                          margin: float) -> np.ndarray:
-        """(K,) whether any of ``points_N`` ((K, M, 3), or (M, 3) for all) lies inside the object
-        at ``errors[k]`` or within ``margin`` of it. Points beyond the object's bounding sphere
-        about its centre of mass are skipped without a distance query."""
-        K = len(errors)
-        R = np.stack([_rz(e.dtheta) for e in errors])
-        t = np.array([[e.dx, e.dy, 0.0] for e in errors])
-        points_N = np.broadcast_to(points_N, (K,) + points_N.shape[-2:])
-        centre_N = np.einsum("kij,j->ki", R, self._centre_O) + t
-        near = np.linalg.norm(points_N - centre_N[:, None, :], axis=2) < self._bound + margin
-        hit = np.zeros(K, dtype=bool)
-        ks, ms = np.nonzero(near)
-        if len(ks):
-            p_O = np.einsum("kji,kj->ki", R[ks], points_N[ks, ms] - t[ks])  # R^T (p_N - t)
-            hit[np.unique(ks[self.obj.signed_distance(p_O) < margin])] = True
-        return hit
+    def _sweeps(self, lines: list[ApproachLine | None], overtravel: float) -> list:
+        """Per line (None stays None): the finger's sampled path from the open hand
+        (:func:`finger_sweep.sweep`), cut where a capsule would enter the table, as
+        ``(capsule spine points (T, S, 3) in N, fingertip centres (T, 3) in N, end reason)``;
+        the reason is the one a finger that touches nothing there misses with."""
+        out = []
+        for k, line in enumerate(lines):
+            if line is None:
+                out.append(None)
+                continue
+            R, p = self._X_BN[k]
+            start_B = R @ (line.tip - line.s * line.d) + p  # as the controller rebuilds it
+            path = finger_sweep.sweep(start_B, R @ line.d, line.s + overtravel)
+            points = (finger_sweep.capsule_points(path.q) - p) @ R
+            tips = (path.tips - p) @ R
+            reason = "out of reach" if path.blocked else "no hit"
+            low = np.flatnonzero((points[:, :, 2] < finger_sweep.RADII).any(axis=1))
+            if len(low):
+                points, tips, reason = points[:low[0]], tips[:low[0]], "table"
+            out.append((points, tips, reason))
+        return out
 
-    def interference(self, errors: list[PoseError],
-                     lines: list[list[ApproachLine | None]] | None = None) -> np.ndarray:
-        """(K,) True where the palm or a fingertip at its start interferes with the object at
-        ``errors[k]`` (see the module docstring). ``lines[k]`` are the approach lines of error k
-        (the plan's by default; compensated grasps start elsewhere; None lines are skipped)."""
-        out = self._points_interfere(self._palm_N, errors, 0.0)
-        for k, error in enumerate(errors):
-            R, t = _pose(error)
-            centre_P = self._R_NP.T @ (R @ self._centre_O + t - self._p_NP)
-            out[k] |= any(np.all(np.abs(centre_P - c) <= half) for c, half in self._boxes)
-        if lines is None:
-            lines = [self._lines] * len(errors)
-        far = np.full(3, np.inf)
-        starts = np.array([[(far, far) if line is None
-                            else (line.I - self.radius * line.d, line.tip + (line.I - line.E))
-                            for line in per_error] for per_error in lines])
-        return out | self._points_interfere(starts.reshape(len(errors), -1, 3), errors, self.radius)
+    def _clearance(self, points_N: np.ndarray, radii: np.ndarray, R: np.ndarray,
+                   t: np.ndarray) -> np.ndarray:
+        """Signed distance minus radius of each of ``points_N`` ((..., 3), radii broadcasting)
+        to the object at (R, t); points beyond its bounding sphere get ``inf``."""
+        p_O = (points_N - t) @ R
+        gap = np.full(p_O.shape[:-1], np.inf)
+        near = np.linalg.norm(p_O - self._centre_O, axis=-1) < self._bound + np.max(radii)
+        if near.any():
+            radii = np.broadcast_to(radii, gap.shape)
+            gap[near] = self.obj.signed_distance(p_O[near]) - radii[near]
+        return gap
+
+    def descent_interferes(self, error: PoseError) -> bool:
+        """Whether the palm, thumb mount or an open finger meets the object at ``error`` while
+        the open hand comes down onto the planned pose (a fingertip touch would stop the arm
+        short of it; a link or the palm would push the object)."""
+        R, t = _pose(error)
+        points, radii = self._descent
+        if (self._clearance(points, radii, R, t) <= 0.0).any():
+            return True
+        centre_P = self._R_NP.T @ (R @ self._centre_O + t - self._p_NP)
+        return any(np.all(np.abs(centre_P - c) <= half) for c, half in self._boxes)
+
+    def _touch(self, sweeps: list, R: np.ndarray, t: np.ndarray) -> list[Contact | str | None]:
+        """Sweep each finger onto the object at (R, t): its contact, the reason it makes none
+        (:data:`MISS_REASONS`), or None for a finger without a line. The fingertip stops at the
+        first sample at which its capsule meets the object; a link meeting it at or before that
+        sample is ``"link"``. The contact is the surface point nearest the fingertip's deepest
+        spine point there, with the inward normal at it."""
+        outcomes: list[Contact | str | None] = []
+        tip = finger_sweep.IS_TIP
+        for k, entry in enumerate(sweeps):
+            if entry is None:
+                outcomes.append(None)
+                continue
+            points, tips, reason = entry
+            gap = self._clearance(points, finger_sweep.RADII, R, t)
+            tip_hits = np.flatnonzero((gap[:, tip] <= 0.0).any(axis=1))
+            link_hits = np.flatnonzero((gap[:, ~tip] <= 0.0).any(axis=1))
+            first = tip_hits[0] if len(tip_hits) else len(gap)
+            if len(link_hits) and link_hits[0] <= first:
+                outcomes.append("link")
+            elif not len(tip_hits):
+                outcomes.append(reason)
+            else:
+                j = np.flatnonzero(tip)[np.argmin(gap[first, tip])]
+                point, outward = self.obj.closest_surface_point(((points[first, j] - t) @ R)[None])
+                outcomes.append(Contact(self.fingers[k], point[0], -outward[0], tips[first]))
+        return outcomes
 
     # --- the grasp -------------------------------------------------------------------------
 
-    def _touch(self, lines: list[ApproachLine | None], R: np.ndarray, t: np.ndarray
-               ) -> list[Contact | str | None]:
-        """Move each finger along its line onto the object at (R, t): its contact, the reason it
-        misses (:data:`MISS_REASONS`), or None for a finger without a line.
-
-        The contact normal is the hit face's, except where the hit is the closest surface point of
-        the fingertip's spine point ``hit - r d`` (a square-on hit, or an edge or vertex, where the
-        face normal is not defined): there it is the direction from the hit to that point, the
-        normal of a rounded fingertip touching there (and the planner's choice at ``E_i``).
-        """
-        hits = []
-        for line in lines:
-            hit = None
-            if line is not None:
-                hit = self.obj.ray_intersection(R.T @ (line.I - t), R.T @ line.d)
-                if hit is not None and (hit.from_inside or hit.t > line.s + self.overtravel):
-                    hit = None
-            hits.append(hit)
-        tips = [np.zeros(3) if hit is None else line.tip + (line.I + hit.t * line.d - line.E)
-                for line, hit in zip(lines, hits)]
-        reachable = self._reachable_each(tips)[:, 0]
-        outcomes: list[Contact | str | None] = []
-        for k, (line, hit, tip) in enumerate(zip(lines, hits, tips)):
-            if line is None:
-                outcomes.append(None)
-            elif hit is None:
-                outcomes.append("no hit")
-            elif not reachable[k]:
-                outcomes.append("out of reach")
-            else:
-                d_O = R.T @ line.d
-                outward = np.array(hit.normal)
-                closest, normal = self.obj.closest_surface_point(hit.point - self.radius * d_O)
-                if np.linalg.norm(closest - hit.point) <= 1e-9:
-                    outward = normal
-                outcomes.append(Contact(self.fingers[k], np.array(hit.point), -outward, tip))
-        return outcomes
-
-    def _grasp(self, error: PoseError, estimate: PoseError | None, lines, replanned,
-               out: bool) -> KinematicGrasp:
+    def _grasp(self, error: PoseError, estimate: PoseError | None, sweeps: list,
+               replanned: tuple[str, ...]) -> KinematicGrasp:
         R, t = _pose(error)
-        outcomes = self._touch(lines, R, t)
+        outcomes = self._touch(sweeps, R, t)
         contacts = tuple(o if isinstance(o, Contact) else None for o in outcomes)
         made = [c for c in contacts if c is not None]
         if len(made) < 2:
             dq = math.inf
         else:
             dq = float(grasp_quality(self.obj, [c.point for c in made], [c.normal for c in made]))
+        reasons = tuple(o for o in outcomes if isinstance(o, str))
+        if len(made) < 2 or "link" in reasons or self.descent_interferes(error):
+            region = "out"
+        else:
+            caps = [self._grasp_forces[k] for k, c in enumerate(contacts) if c is not None]
+            held = dq < 0.0 and weight_held([c.point for c in made], [c.normal for c in made],
+                                            self.obj.friction_fingertip, caps,
+                                            mass=self.obj.mass, center=self._centre_O)
+            region = "fc" if held else "grasp"
         missed = tuple(f for f, o in zip(self.fingers, outcomes) if isinstance(o, str))
         dropped = tuple(f for f, o in zip(self.fingers, outcomes) if o is None)
-        if out:
-            region = "out"
-        elif not missed and dq < 0.0:
-            region = "fc"
-        else:
-            region = "grasp"
         return KinematicGrasp(self.obj.name, error, estimate, self.fingers, contacts, dq, region,
-                              missed, tuple(o for o in outcomes if isinstance(o, str)), dropped,
-                              replanned)
+                              missed, reasons, dropped, replanned)
 
     def simulate_many(self, errors: list[PoseError],
                       estimates: list[PoseError | None] | None = None) -> list[KinematicGrasp]:
-        """:meth:`simulate` of each ``errors[k]`` with ``estimates[k]`` (all direct by default),
-        the interference of all of them checked in one vectorised pass. Raises ``ValueError``
-        naming the entry if an error or estimate is not a finite :class:`PoseError`, or if the two
-        lists differ in length."""
+        """:meth:`simulate` of each ``errors[k]`` with ``estimates[k]`` (all direct by default).
+        Raises ``ValueError`` naming the entry if an error or estimate is not a finite
+        :class:`PoseError`, or if the two lists differ in length."""
         errors = [_checked(f"errors[{i}]", e) for i, e in enumerate(errors)]
         estimates = [None] * len(errors) if estimates is None else [
             None if e is None else _checked(f"estimates[{i}]", e) for i, e in enumerate(estimates)]
         if len(estimates) != len(errors):
             raise ValueError(f"estimates must have one entry per error: {len(estimates)} for "
                              f"{len(errors)} errors")
-        if not errors:
-            return []
-        plans = [(list(self._lines), ()) if e is None else self.compensated_lines(e)
-                 for e in estimates]
-        out = self.interference(errors, [lines for lines, _ in plans])
-        return [self._grasp(error, estimate, lines, replanned, bool(o))
-                for error, estimate, (lines, replanned), o in zip(errors, estimates, plans, out)]
+        grasps = []
+        for error, estimate in zip(errors, estimates):
+            if estimate is None:
+                sweeps, replanned = self._planned_sweeps, ()
+            else:
+                lines, replanned = self.compensated_lines(estimate)
+                sweeps = self._sweeps(lines, self.refined_overtravel)
+            grasps.append(self._grasp(error, estimate, sweeps, replanned))
+        return grasps
 
     def simulate(self, error: PoseError, *, estimate: PoseError | None = None) -> KinematicGrasp:
         """The grasp with the object off by ``error``; finger-compensated if ``estimate`` is given
@@ -488,12 +507,11 @@ def simulate_grasp(obj: ObjectModel, plan: GraspPlan, error: PoseError, *,
                    overtravel: float = OVERTRAVEL) -> KinematicGrasp:
     """The kinematic grasp of ``plan`` on ``obj`` off by ``error`` (see the module docstring).
 
-    Without ``estimate`` the direct grasp: the fingers follow their planned lines. With it, finger
+    Without ``estimate`` the direct grasp: the fingers sweep their planned lines. With it, finger
     compensation: the lines are moved by the estimated error first (out-of-reach targets replaced
-    by the nearest reachable surface point). ``overtravel`` (m) is the travel past ``E_i`` before a
-    finger counts as missed. Contacts are in the true object frame; a region is "fc" only when every
-    finger with a target (for the direct grasp every planned finger) touches and ``dq < 0``.
-    Raises ``ValueError`` if the plan is for another object, ``overtravel`` is negative, or
-    ``error`` / ``estimate`` is not a finite :class:`PoseError`.
+    by the nearest reachable surface point). ``overtravel`` (m) is the direct grasp's travel past
+    ``E_i`` before a finger counts as missed. Contacts are in the true object frame. Raises
+    ``ValueError`` if the plan is for another object, ``overtravel`` is negative, or ``error`` /
+    ``estimate`` is not a finite :class:`PoseError`.
     """
     return GraspSimulator(obj, plan, overtravel=overtravel).simulate(error, estimate=estimate)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from adagrasp_drake import objects
-from adagrasp_drake.grasp.compensation import (SECTOR_WIDTH_DEG, THETA_EPS_STEP_DEG,
+from adagrasp_drake.grasp.compensation import (RING_SHARE, SECTOR_WIDTH_DEG, THETA_EPS_STEP_DEG,
                                                CompensationTable, ObjectCompensation,
                                                PlanFailure)
 from adagrasp_drake.grasp.kinematic_grasp import OVERTRAVEL, GraspSimulator
@@ -28,17 +28,30 @@ from adagrasp_drake.objects import ObjectModel
 from adagrasp_drake.objects.pose import PoseError
 
 
-def _tolerated_radius(shift: np.ndarray, ok: np.ndarray, range_m: float) -> tuple[float, bool]:
-    """The largest square-centre shift ``ρ <= range_m`` with ``ok`` at every square of shift
-    ``<= ρ`` (m), and whether no square within the range failed (the value is then capped)."""
+def _ring_passes(ok: np.ndarray, share: float) -> bool:
+    """Whether a ring's squares ``ok`` pass: at least ``share`` of them are ok, or, in a ring of
+    three squares or more, all but one (the others outvote it); a ring without squares passes."""
+    bad = int(np.count_nonzero(~ok))
+    return bad <= max(math.floor((1.0 - share) * len(ok) + 1e-9), 1 if len(ok) >= 3 else 0)
+
+
+def _tolerated_radius(shift: np.ndarray, ok: np.ndarray, range_m: float, ring_m: float,
+                      share: float = RING_SHARE) -> tuple[float, bool]:
+    """The largest ring radius ``ρ = k ring_m <= range_m`` such that the centre square is ``ok``
+    and every ring of squares inside ``ρ`` (shifts in ``((j - 1) ring_m, j ring_m]``, j <= k)
+    passes :func:`_ring_passes`; and whether every ring within the range passes (the value is
+    then capped). So one bad square among three or more never caps the radius, as it would if
+    every square had to pass, and a ring of twenty squares tolerates two."""
     inside = shift <= range_m + 1e-12
     shift, ok = shift[inside], ok[inside]
-    failing = shift[~ok]
-    if len(failing) == 0:
-        return float(shift.max()), True
-    first = failing.min()
-    passing = shift[ok & (shift < first - 1e-12)]
-    return (float(passing.max()) if len(passing) else 0.0), False
+    ring = np.ceil(shift / ring_m - 1e-9).astype(int)
+    if not ok[ring == 0].all():
+        return 0.0, False
+    last = int(math.floor(range_m / ring_m + 1e-9))
+    for k in range(1, last + 1):
+        if not _ring_passes(ok[ring == k], share):
+            return (k - 1) * ring_m, False
+    return last * ring_m, True
 
 
 def _sector_centres(width_deg: float) -> list[float]:
@@ -75,25 +88,28 @@ def derive_compensation(obj: ObjectModel, plan: GraspPlan | None = None, *,
                         theta_step_deg: float = THETA_EPS_STEP_DEG) -> ObjectCompensation:
     """The compensation rule of ``obj`` from its direct and compensated maps at Δθ = 0.
 
-    On the squares with ``Δp <= range_m`` (a disc the grid covers completely):
+    On the squares with ``Δp <= range_m`` (a disc the grid covers completely), grouped in rings
+    of ``Δp`` one grid step wide (the centre square alone, then ``(0, step]``, ``(step, 2 step]``
+    ...):
 
-    - ``ε1`` = the largest square-centre shift ``ρ`` such that every square with ``Δp <= ρ`` is
-      reg_fc in the direct map (no compensation needed);
-    - ``ε2`` = the largest ``ρ >= ε1`` such that every square with ``ε1 < Δp <= ρ`` is reg_fc in
-      the compensated map (finger replanning with a perfect estimate suffices; squares within ε1
-      are not compensated, so ``ε1 <= ε2`` always);
+    - ``ε1`` = the largest ring radius ``ρ`` such that the zero-shift square and, in every ring
+      within ``ρ``, at least :data:`RING_SHARE` of the squares, or all but one of three or more,
+      are reg_fc in the direct map (no compensation needed);
+    - ``ε2`` = the largest ``ρ >= ε1`` such that the same holds in the compensated map for every
+      ring beyond ``ε1`` (squares within ``ε1`` are not compensated and count as passing, so
+      ``ε1 <= ε2`` always); beyond ``ε2`` the arm moves;
     - the same per sector of shift directions ``sector_width_deg`` wide (centres 0°, 45°, ... in
-      the nominal object frame; the centre square belongs to every sector): each sector's ε1 and
-      ε2 come from its own squares alone. The overall ε1 and ε2 come from all squares of the
-      disc at once, not from the sectors' values, so they need not equal the smallest sector
-      value (the Φ72 sphere: ε2 = 15.8 mm overall, 14.1 mm in the 315° sector);
+      the nominal object frame; the centre square belongs to every sector), on its own squares
+      (a sector's ring holds one to six of them);
     - non-rotating bodies: ``θ_ε`` = the largest |Δθ| on a ``theta_step_deg`` grid such that the
       zero-shift direct grasp is reg_fc at every angle of both signs up to it.
 
-    Values are square-centre shifts, so they are multiples of the grid's distances (0, 5, 7.07,
-    10 ... mm for 5 mm squares); when no square in the disc fails the value is ``range_m`` and
-    flagged capped. Raises ``ValueError`` as :func:`adagrasp_drake.grasp.maps.quality_map`, for a
-    bad angle step or a sector width that does not divide 360°.
+    A share of the ring instead of every square, so that one bad square does not cap a range:
+    with every square required, a single failing square at 14.1 mm sent the paper's experiment
+    1 (Δp 18 mm) to the arm. Values are multiples of the grid step; when every ring within the
+    disc passes the value is ``range_m`` and flagged capped. Raises ``ValueError`` as
+    :func:`adagrasp_drake.grasp.maps.quality_map`, for a bad angle step or a sector width that
+    does not divide 360°.
     """
     range_m, step_m = check_grid(range_m, step_m)
     theta_step_deg = check_angle_step("theta_step_deg", theta_step_deg)
@@ -107,9 +123,9 @@ def derive_compensation(obj: ObjectModel, plan: GraspPlan | None = None, *,
     direct_ok, compensated_ok = direct.fc_mask, compensated.fc_mask
 
     def rule(mask: np.ndarray) -> tuple[float, bool, float, bool]:
-        eps1, capped1 = _tolerated_radius(shift[mask], direct_ok[mask], range_m)
+        eps1, capped1 = _tolerated_radius(shift[mask], direct_ok[mask], range_m, step_m)
         ok = np.where(shift[mask] <= eps1 + 1e-12, True, compensated_ok[mask])
-        eps2, capped2 = _tolerated_radius(shift[mask], ok, range_m)
+        eps2, capped2 = _tolerated_radius(shift[mask], ok, range_m, step_m)
         return eps1, capped1, eps2, capped2
 
     per_sector = [rule(mask) for mask in _sector_masks(direct.dx, direct.dy, sector_width_deg)]

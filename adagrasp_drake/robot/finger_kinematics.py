@@ -133,6 +133,32 @@ class FingerKinematics:
         # Clamped only to remove the 1e-9 rounding margin.
         return np.array([min(max(value, lo), hi) for value, (lo, hi) in zip((a, q1, q2), limits)])
 
+    def inverse_many(self, p_B) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`inverse` of each row of ``p_B`` ((N, 3), m) at once: the joint angles (N, 3)
+        (rad; NaN rows where unreachable) and whether each row is reachable (N,). The same
+        closed form, vectorised, for sweeping a finger along a path."""
+        x, y, z = np.asarray(p_B, dtype=float).reshape(-1, 3).T
+        sign = np.where(z >= 0.0, 1.0, -1.0)
+        a = np.arctan2(-sign * y, sign * z)
+        w = sign * np.hypot(y, z)
+        r = np.hypot(x, w)
+        l1, l2, l3 = self.l1, self.l2, self.l3
+        qa, qb = 4 * l1 * l3, 2 * (l1 * l2 + l2 * l3)
+        qc = l1 * l1 + l2 * l2 + l3 * l3 - 2 * l1 * l3 - r * r
+        c = (-qb + np.sqrt(np.maximum(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+        q2 = np.arccos(np.clip(c, -1.0, 1.0))
+        u0 = l2 * np.sin(q2) + l3 * np.sin(2 * q2)
+        w0 = l1 + l2 * np.cos(q2) + l3 * np.cos(2 * q2)
+        q1 = np.arctan2(x, w) - np.arctan2(u0, w0)
+        q1 -= 2.0 * np.pi * np.round(q1 / (2.0 * np.pi))
+        q = np.column_stack([a, q1, q2])
+        r_max, r_min = _reach_range(self)
+        ok = (r >= r_min - 1e-12) & (r <= r_max + 1e-12)
+        ok &= np.all((q >= self.lower - 1e-9) & (q <= self.upper + 1e-9), axis=1)
+        q = np.clip(q, self.lower, self.upper)
+        q[~ok] = np.nan
+        return q, ok
+
     def _middle_angle_for_reach(self, r: float) -> float:
         """The middle angle in its range whose reach is ``r``: a quadratic in cos(q2)."""
         lo, hi = self.middle_limits

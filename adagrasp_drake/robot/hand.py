@@ -46,6 +46,9 @@ SEGMENT_MASSES = (0.0176, 0.0232, 0.0158, 0.0137)
 PALM_MASS = 1.15
 """kg; with the fingers the hand weighs about 1.5 kg."""
 
+MAX_FINGERTIP_FORCE = 10.0
+"""The fingertip force limit of the hand, N."""
+
 FINGER_EFFORT = (1.15, 1.15, 0.6)
 """Effort limits of the abduction, proximal and middle actuators of a finger, N·m."""
 FINGER_GAINS = ((10.0, 0.2), (10.0, 0.2), (5.0, 0.14))

@@ -89,19 +89,32 @@ REACH_MARGIN = 0.020
 palm pose: the shifts the adaptive strategy is meant for."""
 
 
+def scene_reachability(scene: Scene, approach_height: float):
+    """:func:`palm_reachability` of the scene's arm for its nominal object pose, ``approach_height``
+    (m) above it and shifted by :data:`REACH_MARGIN`: the palm poses a trial there can use."""
+    return palm_reachability(scene.plant, scene.plant.CreateDefaultContext(), scene.X_WO_nominal,
+                             approach_height=approach_height, margin=REACH_MARGIN)
+
+
+def default_reachability(name: str):
+    """:func:`scene_reachability` of the default scenario's scene for the object ``name``: the
+    palm poses the arm reaches there (``adagrasp plans`` ships only such plans, so that the
+    maps and a trial at the default placement use the same plan)."""
+    scenario = Scenario(object=name).validate()
+    scene = add_scene(DiagramBuilder(), scenario.scene_config())
+    return scene_reachability(scene, scenario.sequence.approach_height_mm / 1000.0)
+
+
 def grasp_plan_for(scene: Scene, approach_height: float) -> GraspPlan:
-    """The object's shipped plan, if the arm reaches its palm pose at the scene's nominal object
-    pose, ``approach_height`` (m) above it where the approach starts, and shifted by
-    :data:`REACH_MARGIN`; else the best plan the arm reaches so. Raises ValueError when there is
-    none."""
+    """The object's shipped plan, if the arm reaches its palm pose in the scene
+    (:func:`scene_reachability`); else the best plan the arm reaches so. Raises ValueError when
+    there is none."""
     layout = scene.config.layout
     key = (scene.object_model.name, tuple(layout.table_xyz_mm), tuple(layout.object_xy_mm),
            float(layout.object_yaw_deg), float(approach_height))
     if key not in _PLANS_FOR_PLACEMENT:
         plan = planned_grasp(scene.object_model.name)
-        reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),
-                                      scene.X_WO_nominal, approach_height=approach_height,
-                                      margin=REACH_MARGIN)
+        reachable = scene_reachability(scene, approach_height)
         if not reachable(plan.X_OP):
             plan = plan_grasp(scene.object_model, palm_reachable=reachable)
         _PLANS_FOR_PLACEMENT[key] = plan

@@ -24,7 +24,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from adagrasp_drake.robot import hand
-from adagrasp_drake.control.approach import FingerApproach
+from adagrasp_drake.robot.approach import FingerApproach
 from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
 from adagrasp_drake.sim.config_data import ByPlainData, config_fields, from_plain_data, plain_data

@@ -1,13 +1,30 @@
-"""FingerApproach: how the fingers reach, touch and squeeze, the one home of these defaults.
+"""How the hand comes down and the fingers reach, touch and squeeze: the one home of these defaults.
 
-The finger command, the grasp actions and the scenario's controller options all take their
-defaults from here (the options in mm, the rest in SI units). The kinematic grasp of the quality
-maps models the fingers' travel past the expected contact with its own figure,
-:data:`adagrasp_drake.grasp.kinematic_grasp.OVERTRAVEL`.
+The finger command, the grasp actions, the scenario's options (in mm there, SI units here) and
+the kinematic grasp of the quality maps all take them from here, so that the maps sweep the
+fingers from the posture, along the path and as far as the controller drives them.
 """
 
 import math
 from dataclasses import dataclass, fields
+
+import numpy as np
+
+from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.finger_kinematics import FINGER
+
+APPROACH_HEIGHT = 0.060
+"""How far above its planned pose the palm starts and comes straight down from, m."""
+
+OPEN_FLEX = 0.03
+"""How far the open hand's proximal and middle joints stay flexed from their lower limits, rad:
+a finger held exactly straight sits on the edge of its workspace, where the measured joints
+(a hair past the limit) have no inverse kinematics. Each 0.01 rad costs a fingertip about 1.7 mm
+of clearance from the object."""
+OPEN_JOINTS = (0.0, hand.PROXIMAL_LIMITS[0] + OPEN_FLEX, hand.MIDDLE_LIMITS[0] + OPEN_FLEX)
+"""Abduction, proximal, middle angles (rad) of the open hand: nearly straight fingers."""
+OPEN_TIP = FINGER.forward(np.array(OPEN_JOINTS))
+"""A finger's fingertip centre in the open hand, in its base frame (m; the same for all)."""
 
 
 @dataclass(frozen=True)
