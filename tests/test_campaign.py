@@ -9,6 +9,7 @@ resumed run and the Dask backend must reproduce, timings aside.
 """
 
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -16,11 +17,12 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from types import SimpleNamespace
 from pathlib import Path
 
 import pytest
 
-from adagrasp_drake import cli
+from adagrasp_drake import cli, objects
 from adagrasp_drake.campaign.plan import (
     PAPER_OBJECTS,
     CampaignConfig,
@@ -369,7 +371,8 @@ def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys)
         total = db.execute("SELECT strategy, COUNT(*), SUM(success) FROM trials "
                            "GROUP BY strategy").fetchall()
     lines = (tmp_path / "tiny.csv").read_text().splitlines()
-    assert lines[0] == "object,shape,range,strategy,trials,successes,success_rate,unfinished"
+    assert lines[0] == ("object,shape,range,strategy,trials,successes,success_rate,wilson_low,"
+                        "wilson_high,unfinished")
     cells = {tuple(line.split(",")[i] for i in (0, 2, 3)): line.split(",") for line in lines[1:]}
     for key, (n, k) in counts.items():
         assert (int(cells[key][4]), int(cells[key][5])) == (n, k)
@@ -396,7 +399,9 @@ def test_the_report_of_unfinished_trials_counts_them_as_failures(uninterrupted, 
     assert (cell.trials, cell.successes, cell.unfinished) == (1, 0, 1)
     assert "timeout 1" in markdown(summary)
     shape = type(__import__("adagrasp_drake.objects").objects.get(spec.object)).__name__.lower()
-    assert f"{spec.object},{shape},small,{spec.strategy},1,0,0.0000,1" in csv_text(summary)
+    # exact: 0 of 1 has the Wilson interval [0, z^2 / (1 + z^2)] = [0, 0.7935]
+    assert (f"{spec.object},{shape},small,{spec.strategy},1,0,0.0000,0.0000,0.7935,1"
+            in csv_text(summary))
     write_report(summary, tmp_path, "partial")
     assert (tmp_path / "partial.png").stat().st_size > 1000
 
@@ -418,3 +423,51 @@ def test_the_estimation_error_takes_each_component_from_its_first_estimate():
     assert first_estimate(angle_then_position) == {"dx_mm": -5.2, "dy_mm": 4.9, "dtheta_deg": 29.0}
     assert first_estimate([{"dx_mm": None, "dy_mm": 1.0, "dtheta_deg": None}]) == {
         "dx_mm": None, "dy_mm": 1.0, "dtheta_deg": None}
+
+
+def test_the_wilson_interval_matches_its_closed_form_and_stays_in_zero_one():
+    from adagrasp_drake.campaign.report import wilson_interval
+
+    low, high = wilson_interval(5, 10)
+    assert (low, high) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson_interval(0, 6)[0] == 0.0 and wilson_interval(6, 6)[1] == 1.0
+    assert wilson_interval(6, 6)[0] == pytest.approx(0.6097, abs=1e-4)
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_the_paired_comparison_counts_discordant_pairs_and_tests_them_exactly():
+    from adagrasp_drake.campaign.report import _paired, mcnemar
+
+    def row(index, strategy, success):
+        return SimpleNamespace(object="sphere_d72", error_range="small", trial_index=index,
+                               strategy=strategy, success=success)
+
+    rows = [row(i, "force_coordination", i < 2) for i in range(8)]
+    rows += [row(i, "adaptive", i != 0) for i in range(8)]
+    paired = _paired(rows, ["force_coordination", "adaptive"])["small"]
+    assert (paired.pairs, paired.only_a, paired.only_b) == (8, 1, 6)
+    # exact two-sided binomial: P(X <= 1 or X >= 6 | n = 7, 1/2) = 16 / 128
+    assert paired.p_value == pytest.approx(0.125, abs=1e-12)
+    assert mcnemar(0, 0) == 1.0
+
+
+def test_planning_redraws_an_error_that_puts_the_object_inside_the_open_hand(tmp_path):
+    from adagrasp_drake.campaign.plan import START_OVERLAP_M, draw_error
+    from adagrasp_drake.grasp.maps import grasp_simulator
+    from adagrasp_drake.objects.pose import PoseError
+
+    path = tmp_path / "bands.yaml"
+    path.write_text("objects: [cylinder_d60_h80]\nstrategies: [adaptive]\ntrials_per_cell: 20\n"
+                    "seed: 2026\nranges:\n- {name: far, shift_min_mm: 20, shift_max_mm: 30}\n")
+    config = load_campaign(path)
+    simulator = grasp_simulator(objects.get("cylinder_d60_h80"), None)
+    specs = plan_trials(config)
+    assert sum(spec.redraws for spec in specs) > 0
+    for spec in specs:
+        e = spec.scenario.pose_error
+        assert not simulator.start_overlap(PoseError.from_user(e.dx_mm, e.dy_mm, e.dtheta_deg),
+                                           START_OVERLAP_M)
+        for attempt in range(spec.redraws):  # every rejected draw did overlap
+            r, _ = draw_error(config, spec.object, config.ranges[0], spec.index, attempt)
+            assert simulator.start_overlap(PoseError.from_user(r.dx_mm, r.dy_mm, r.dtheta_deg),
+                                           START_OVERLAP_M)

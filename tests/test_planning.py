@@ -139,8 +139,8 @@ def test_a_finger_in_a_symmetry_plane_of_the_sphere_touches_in_that_plane():
 
 @pytest.mark.slow
 def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
-    """The side grasp of the long cylinder is out of the arm's reach at the default table;
-    planning with the arm's reachability picks the best grasp the arm can make."""
+    """The long cylinder's best grasp is out of the arm's reach at the default table; the
+    shipped plan is the best grasp the arm can make there, the one its trials use."""
     from pydrake.systems.framework import DiagramBuilder
 
     from adagrasp_drake.robot.arm_ik import palm_reachability
@@ -149,10 +149,10 @@ def test_a_plan_for_a_scene_keeps_the_palm_within_the_arms_reach():
     scene = add_scene(DiagramBuilder(), SceneConfig(object="cylinder_d40_h200"))
     reachable = palm_reachability(scene.plant, scene.plant.CreateDefaultContext(),
                                   scene.X_WO_nominal)
-    free = planned_grasp("cylinder_d40_h200")
+    free = plan_grasp(objects.get("cylinder_d40_h200"))
     assert not reachable(free.X_OP)
-    plan = plan_grasp(objects.get("cylinder_d40_h200"), palm_reachable=reachable)
-    # exact: both plans come from the same candidate list, sorted by dq, in one process
+    plan = planned_grasp("cylinder_d40_h200")
+    # exact: both plans come from the same candidate list, sorted by dq
     assert reachable(plan.X_OP) and plan.dq < 0.0 and plan.dq >= free.dq
 
 

@@ -9,7 +9,11 @@ in whatever order, on whichever machine.
 
 Pose errors: the shift ``Δp`` uniform in the range's ``[shift_min_mm, shift_max_mm]``, its
 direction uniform in [0, 360) deg; non-rotating bodies also turn by ``Δθ`` uniform in
-``±angle_max_deg``, clipped to the body's symmetry half-period. With no ``ranges`` given, each
+``±angle_max_deg``, clipped to the body's symmetry half-period. An error that puts the object
+inside the open hand where a trial starts (the kinematic grasp's
+:meth:`~adagrasp_drake.grasp.kinematic_grasp.GraspSimulator.start_overlap`, deeper than
+:data:`START_OVERLAP_M`) is redrawn, since no strategy could act on it; each trial records how
+many were redrawn before its own. With no ``ranges`` given, each
 object gets three from its compensation rule (``diagrams/compensation.yaml``): ``small``
 ``[0, ε1]``, ``medium`` ``(ε1, ε2]``, ``large`` ``(ε2, 50]`` mm, turns up to ``θε`` in the first
 two and to the symmetry limit in the last.
@@ -29,7 +33,9 @@ import yaml
 
 from adagrasp_drake import objects
 from adagrasp_drake.grasp.compensation import rule_for
-from adagrasp_drake.objects.pose import MAX_SHIFT
+from adagrasp_drake.grasp.kinematic_grasp import GraspSimulator
+from adagrasp_drake.grasp.planning import planned_grasp
+from adagrasp_drake.objects.pose import MAX_SHIFT, PoseError
 from adagrasp_drake.sim.config_data import from_plain_data, plain_data
 from adagrasp_drake.sim.scenario import STRATEGIES, Scenario, _check_types, _first_line, upgraded
 from adagrasp_drake.sim.scene import PoseErrorConfig
@@ -46,6 +52,12 @@ PER_TRIAL = ("object", "pose_error", "strategy", "seed")
 """Scenario fields the campaign sets for each trial; the base ``scenario`` may not set them."""
 
 MAX_SHIFT_MM = MAX_SHIFT * 1000.0
+START_OVERLAP_M = 0.0005
+"""How deep (m) the open hand may reach into the object at a trial's start before the drawn error
+is redrawn: half the trial's own ``adagrasp_drake.sim.trial.START_OVERLAP`` (1 mm), since the
+kinematic capsules under-reach the simulated ones by up to 0.3 mm (a Φ50 x 120 cylinder the
+kinematics put 0.99 mm into the thumb overlapped it by 1.2 mm in the trial)."""
+MAX_REDRAWS = 1000
 
 
 @dataclass
@@ -198,13 +210,16 @@ class TrialSpec:
     index: int
     strategy: str
     scenario: Scenario
+    redraws: int = 0
 
 
-def draw_error(config: CampaignConfig, name: str, band: ErrorRange,
-               index: int) -> tuple[PoseErrorConfig, int]:
+def draw_error(config: CampaignConfig, name: str, band: ErrorRange, index: int,
+               attempt: int = 0) -> tuple[PoseErrorConfig, int]:
     """Trial ``index``'s pose error (mm, deg) in ``band`` for object ``name``, and its scenario
-    seed: a function of (campaign seed, object, range, index) only."""
+    seed: a function of (campaign seed, object, range, index, ``attempt``) only (the first
+    attempt's is that of a campaign planned before redraws existed)."""
     entropy = [config.seed, zlib.crc32(name.encode()), zlib.crc32(band.name.encode()), index]
+    entropy += [attempt] if attempt else []
     rng = np.random.default_rng(np.random.SeedSequence(entropy))
     shift = rng.uniform(band.shift_min_mm, band.shift_max_mm)
     heading = rng.uniform(0.0, 2.0 * math.pi)
@@ -217,16 +232,32 @@ def draw_error(config: CampaignConfig, name: str, band: ErrorRange,
     return PoseErrorConfig(dx_mm=dx, dy_mm=dy, dtheta_deg=round(turn * limit, 3) + 0.0), seed
 
 
+def _drawn_clear(config: CampaignConfig, name: str, band: ErrorRange, index: int,
+                 simulator: GraspSimulator) -> tuple[PoseErrorConfig, int, int]:
+    """:func:`draw_error` redrawn until the object stands clear of the open hand at the start:
+    the error, its seed and how many draws were rejected. Raises ValueError after
+    :data:`MAX_REDRAWS`."""
+    for attempt in range(MAX_REDRAWS):
+        error, seed = draw_error(config, name, band, index, attempt)
+        true = PoseError.from_user(error.dx_mm, error.dy_mm, error.dtheta_deg)
+        if not simulator.start_overlap(true, START_OVERLAP_M):
+            return error, seed, attempt
+    raise ValueError(f"ranges: {name} in {band.name!r}: {MAX_REDRAWS} drawn errors all put the "
+                     "object inside the open hand; narrow the range")
+
+
 def plan_trials(config: CampaignConfig) -> list[TrialSpec]:
     """Every trial of the campaign, in a fixed order (object, range, trial, strategy)."""
     specs = []
     for name in config.objects:
+        simulator = GraspSimulator(objects.get(name), planned_grasp(name),
+                                   descent=config.scenario.sequence.approach_height_mm / 1000.0)
         for band in object_ranges(name, config):
             for index in range(config.trials_per_cell):
-                error, seed = draw_error(config, name, band, index)
+                error, seed, redraws = _drawn_clear(config, name, band, index, simulator)
                 for strategy in config.strategies:
                     scenario = replace(config.scenario, object=name, pose_error=error,
                                        strategy=strategy, seed=seed)
                     specs.append(TrialSpec(f"{name}/{band.name}/{index}/{strategy}", name,
-                                           band.name, index, strategy, scenario))
+                                           band.name, index, strategy, scenario, redraws))
     return specs

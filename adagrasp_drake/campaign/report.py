@@ -4,7 +4,13 @@
 counts; one that did not finish, ``error``/``timeout``/``crashed``, is a failure and is also
 counted apart), and gathers:
 
-* the success rate per cell, per range and strategy, and per strategy overall;
+* the success rate per cell, per range and strategy, and per strategy overall, each with its
+  Wilson 95 % interval;
+* per range, a paired comparison of two strategies on the same poses and seeds (the first two
+  of the campaign's, e.g. force coordination and adaptive): the pairs where only one succeeded,
+  and the exact two-sided McNemar test (a binomial test on those discordant pairs);
+* the errors redrawn at planning time because they put the object inside the open hand
+  (:func:`adagrasp_drake.campaign.plan.plan_trials`), per range;
 * the estimation error of the trials that estimated (``adaptive``): each component's first
   estimate (the pre-grasp's, before any compensation; a non-rotating body's position comes from its
   second pre-grasp, after the arm has turned it) against the true error, position
@@ -34,6 +40,8 @@ from adagrasp_drake.files import write_atomically
 from adagrasp_drake.manifest import describe
 from adagrasp_drake.campaign.store import RunRecord, TrialRow
 
+Z95 = 1.959963984540054
+"""The standard normal quantile of a two-sided 95 % interval."""
 RANGE_ORDER = ("small", "medium", "large")
 """The default ranges' order; other names follow in order of appearance."""
 
@@ -54,6 +62,47 @@ class Cell:
     @property
     def rate(self) -> float:
         return self.successes / self.trials if self.trials else math.nan
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The Wilson score 95 % interval of the success rate (NaNs without trials)."""
+        return wilson_interval(self.successes, self.trials)
+
+
+def wilson_interval(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval of ``successes`` out of ``trials`` (NaNs for no trials)."""
+    if trials <= 0:
+        return math.nan, math.nan
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    spread = math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials))
+    half = z * spread / (1 + z * z / trials)
+    # the bounds at 0 and at every trial are 0 and 1 exactly, not a rounding away from them
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high
+
+
+@dataclass(frozen=True)
+class Paired:
+    """One range's paired comparison of strategies ``a`` and ``b``: pairs (same object, range and
+    trial index) both ran, those only ``a`` or only ``b`` succeeded in, and the exact two-sided
+    McNemar p-value."""
+
+    a: str
+    b: str
+    pairs: int
+    only_a: int
+    only_b: int
+    p_value: float
+
+
+def mcnemar(only_a: int, only_b: int) -> float:
+    """The exact two-sided McNemar p-value: a binomial test of the discordant pairs at 1/2."""
+    from scipy.stats import binomtest
+
+    n = only_a + only_b
+    return 1.0 if n == 0 else float(binomtest(only_a, n, 0.5).pvalue)
 
 
 @dataclass
@@ -78,6 +127,8 @@ class Summary:
     sim_time_s: dict[str, list[float]]
     wall_time_s: dict[str, list[float]]
     planned: int | None = None
+    paired: dict[str, Paired] = field(default_factory=dict)
+    redrawn: dict[str, int] = field(default_factory=dict)
     failed: list[tuple[str, str]] = field(default_factory=list)
     runs: list[RunRecord] = field(default_factory=list)
     store: str = "STORE"
@@ -129,16 +180,37 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
                           result["true_error"], objects.get(row.object).rotating)
     names = list(dict.fromkeys(row.object for row in rows))
     strategies = list(dict.fromkeys(row.strategy for row in rows))
-    planned = None
+    planned, redrawn = None, {}
     if config is not None:
         names = [n for n in config.objects if n in names]
         strategies = [s for s in config.strategies if s in strategies]
-        planned = len(plan_trials(config))
+        specs = plan_trials(config)
+        planned = len(specs)
+        for spec in specs:
+            if spec.strategy == config.strategies[0]:
+                redrawn[spec.error_range] = redrawn.get(spec.error_range, 0) + spec.redraws
     return Summary(objects=names, ranges=_ordered(r.error_range for r in rows),
                    strategies=strategies, cells=dict(cells), estimation=dict(estimation),
                    compensation=dict(compensation), reasons=dict(reasons),
                    sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned,
-                   failed=failed, runs=list(runs), store=store)
+                   paired=_paired(rows, strategies), redrawn=redrawn, failed=failed,
+                   runs=list(runs), store=store)
+
+
+def _paired(rows: list[TrialRow], strategies: list[str]) -> dict[str, Paired]:
+    """Per range, the paired comparison of the first two strategies (none with fewer)."""
+    if len(strategies) < 2:
+        return {}
+    a, b = strategies[:2]
+    outcome = {(r.object, r.error_range, r.trial_index, r.strategy): r.success for r in rows}
+    out = {}
+    for band in _ordered(r.error_range for r in rows):
+        keys = [(o, rr, i) for (o, rr, i, s) in outcome if rr == band and s == a
+                and (o, rr, i, b) in outcome]
+        only_a = sum(outcome[k + (a,)] and not outcome[k + (b,)] for k in keys)
+        only_b = sum(outcome[k + (b,)] and not outcome[k + (a,)] for k in keys)
+        out[band] = Paired(a, b, len(keys), only_a, only_b, mcnemar(only_a, only_b))
+    return out
 
 
 def _shape(name: str) -> str:
@@ -163,7 +235,9 @@ def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, rotating: bool
 def _percent(cell: Cell) -> str:
     if not cell.trials:
         return "-"
-    return f"{cell.successes}/{cell.trials} ({100.0 * cell.rate:.0f}%)"
+    low, high = cell.interval
+    return (f"{cell.successes}/{cell.trials} ({100.0 * cell.rate:.0f}%, "
+            f"{100.0 * low:.0f}-{100.0 * high:.0f}%)")
 
 
 def _stats(values: list[float]) -> tuple[str, str]:
@@ -195,8 +269,21 @@ def markdown(summary: Summary) -> str:
     stored = summary.total().trials
     of = "" if summary.planned is None else f" of the {summary.planned} planned"
     out = ["# Campaign report", "", f"{stored} trials stored{of}.", "",
-           "## Success rate (successes/trials)", ""]
+           "## Success rate (successes/trials, rate, Wilson 95 % interval)", ""]
     out += _md_table(success_table(summary))
+    if summary.paired:
+        first = next(iter(summary.paired.values()))
+        out += ["", f"## Paired comparison: {first.b} against {first.a} on the same poses", "",
+                "Exact two-sided McNemar test on the pairs (same object, range, trial) where only "
+                "one strategy succeeded.", ""]
+        rows = [["range", "pairs", f"only {first.a}", f"only {first.b}", "p-value"]]
+        rows += [[band, str(p.pairs), str(p.only_a), str(p.only_b), f"{p.p_value:.3g}"]
+                 for band, p in summary.paired.items()]
+        out += _md_table(rows)
+    if summary.redrawn:
+        out += ["", "Pose errors redrawn at planning time because the object stood inside the "
+                    "open hand before any strategy could act: "
+                + ", ".join(f"{band} {n}" for band, n in summary.redrawn.items()) + "."]
     unfinished = summary.total().unfinished
     out += ["", f"Trials that did not finish (error, timeout, crash; counted as failures): "
                 f"{unfinished}.", "",
@@ -248,7 +335,7 @@ def csv_text(summary: Summary) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["object", "shape", "range", "strategy", "trials", "successes",
-                     "success_rate", "unfinished"])
+                     "success_rate", "wilson_low", "wilson_high", "unfinished"])
     keys = [(o, r) for o in summary.objects for r in summary.ranges]
     keys += [("all", r) for r in summary.ranges] + [("all", "all")]
     for name, band in keys:
@@ -256,8 +343,10 @@ def csv_text(summary: Summary) -> str:
             cell = summary.total(object=None if name == "all" else name,
                                  error_range=None if band == "all" else band, strategy=strategy)
             if cell.trials:
+                low, high = cell.interval
                 writer.writerow([name, "all" if name == "all" else _shape(name), band, strategy,
-                                 cell.trials, cell.successes, f"{cell.rate:.4f}", cell.unfinished])
+                                 cell.trials, cell.successes, f"{cell.rate:.4f}", f"{low:.4f}",
+                                 f"{high:.4f}", cell.unfinished])
     return buffer.getvalue()
 
 

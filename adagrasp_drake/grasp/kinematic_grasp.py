@@ -252,6 +252,7 @@ class GraspSimulator:
                                 np.tile(finger_sweep.RADII, len(self._X_BN))])
         self._descent = (np.vstack([open_hand + [0.0, 0.0, h] for h in heights]),
                          np.tile(radii, len(heights)))
+        self._start = (open_hand + [0.0, 0.0, float(descent)], radii)
         self._planned_sweeps = self._sweeps(self._lines, self.overtravel)
         self._grasp_forces = [commanded_grasp_force(f.force, FingerApproach.grasp_force_scale,
                                                     FingerApproach.min_grasp_force)
@@ -420,6 +421,13 @@ class GraspSimulator:
             return True
         centre_P = self._R_NP.T @ (R @ self._centre_O + t - self._p_NP)
         return any(np.all(np.abs(centre_P - c) <= half) for c, half in self._boxes)
+
+    def start_overlap(self, error: PoseError, depth: float) -> bool:
+        """Whether the open hand at the top of its descent, where a trial starts, reaches more
+        than ``depth`` (m) into the object at ``error``: no strategy could act on such a pose."""
+        R, t = _pose(_checked("error", error))
+        points, radii = self._start
+        return bool((self._clearance(points, radii, R, t) < -depth).any())
 
     def _touch(self, sweeps: list, R: np.ndarray, t: np.ndarray) -> list[Contact | str | None]:
         """Sweep each finger onto the object at (R, t): its contact, the reason it makes none
