@@ -451,6 +451,24 @@ def test_the_paired_comparison_counts_discordant_pairs_and_tests_them_exactly():
     assert mcnemar(0, 0) == 1.0
 
 
+def test_the_report_gives_the_wall_time_from_the_first_start_to_the_last_end():
+    from adagrasp_drake.campaign.report import _percent, span_hours, summarize
+
+    def row(index, started, finished):
+        return SimpleNamespace(object="sphere_d72", error_range="small", trial_index=index,
+                               strategy="adaptive", success=False, failure_reason="dropped",
+                               key=f"k{index}", status="error", started_at=started,
+                               finished_at=finished)
+
+    rows = [row(0, "2026-12-22T08:00:00.000+00:00", "2026-12-22T08:30:00.000+00:00"),
+            row(1, "2026-12-22T07:45:00.000+00:00", "2026-12-22T07:50:00.000+00:00"),
+            row(2, "2026-12-22T09:00:00.000+00:00", "2026-12-22T09:15:36.000+00:00")]
+    summary = summarize(rows)
+    assert summary.span == ("2026-12-22T07:45:00.000+00:00", "2026-12-22T09:15:36.000+00:00")
+    assert span_hours(summary.span) == pytest.approx(1.51, abs=1e-9)
+    assert _percent(summary.total()).startswith("0/3")
+
+
 def test_planning_redraws_an_error_that_puts_the_object_inside_the_open_hand(tmp_path):
     from adagrasp_drake.campaign.plan import START_OVERLAP_M, draw_error
     from adagrasp_drake.grasp.maps import grasp_simulator

@@ -16,7 +16,8 @@ counted apart), and gathers:
   second pre-grasp, after the arm has turned it) against the true error, position
   ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
 * the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
-* the mean simulated and wall-clock duration of a finished trial per strategy;
+* the mean simulated and wall-clock duration of a finished trial per strategy, and the wall
+  time from the first trial's start to the last one's end;
 * the failed trials, each with the ``adagrasp replay`` command that re-runs it;
 * the runs of the campaign, each with the manifest of what ran it (code, libraries, machine,
   the campaign's identity) and any allowed change of identity.
@@ -32,6 +33,7 @@ import io
 import math
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 from adagrasp_drake import objects
@@ -132,6 +134,8 @@ class Summary:
     failed: list[tuple[str, str]] = field(default_factory=list)
     runs: list[RunRecord] = field(default_factory=list)
     store: str = "STORE"
+    span: tuple[str, str] | None = None
+    """When the first stored trial started and the last one finished (ISO 8601 UTC)."""
 
     def total(self, *, object: str | None = None, error_range: str | None = None,
               strategy: str | None = None) -> Cell:
@@ -194,7 +198,15 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
                    compensation=dict(compensation), reasons=dict(reasons),
                    sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned,
                    paired=_paired(rows, strategies), redrawn=redrawn, failed=failed,
-                   runs=list(runs), store=store)
+                   runs=list(runs), store=store,
+                   span=(min(r.started_at for r in rows), max(r.finished_at for r in rows))
+                   if rows else None)
+
+
+def span_hours(span: tuple[str, str]) -> float:
+    """The hours between a span's two ISO 8601 times."""
+    start, end = (datetime.fromisoformat(t) for t in span)
+    return (end - start).total_seconds() / 3600.0
 
 
 def _paired(rows: list[TrialRow], strategies: list[str]) -> dict[str, Paired]:
@@ -312,6 +324,10 @@ def markdown(summary: Summary) -> str:
         sim, wall = summary.sim_time_s.get(strategy, []), summary.wall_time_s.get(strategy, [])
         rows.append([strategy, str(len(sim)), _stats(sim)[0], _stats(wall)[0]])
     out += _md_table(rows)
+    if summary.span is not None:
+        out += ["", f"The trials ran from {summary.span[0]} to {summary.span[1]}: "
+                    f"{span_hours(summary.span):.2f} h of wall time, pauses between runs "
+                    "included."]
     out += ["", "## Failed trials", ""]
     out += [f"- {key} ({reason}): `adagrasp replay {summary.store} {key}`"
             for key, reason in summary.failed] or ["None."]
