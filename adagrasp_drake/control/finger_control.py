@@ -55,6 +55,7 @@ import numpy as np
 
 from adagrasp_drake.robot.approach import FingerApproach, check_positive
 from adagrasp_drake.robot import hand
+from adagrasp_drake.robot.hand import MAX_FINGERTIP_FORCE
 from adagrasp_drake.robot.finger_kinematics import FINGER, UnreachableError
 
 MODES = ("idle", "reach", "grasp", "retract")
@@ -62,9 +63,6 @@ MODES = ("idle", "reach", "grasp", "retract")
 
 FREE, CONTACT, GRASP, MISSED = 0, 1, 2, -1
 """Values of the state function ``s_i``."""
-
-MAX_FINGERTIP_FORCE = hand.MAX_FINGERTIP_FORCE
-"""The fingertip force limit of the hand, N."""
 
 _STANDARD_GRAVITY = 9.81
 

@@ -51,6 +51,20 @@ class GraspForces:
     safety_factor: float
 
 
+def _scaled_wrenches(points: np.ndarray, normals, mu, center: np.ndarray,
+                     n_edges: int) -> np.ndarray:
+    """The contacts' cone-edge wrenches with torques in units of force: scaled by the grasp's
+    size, so that HiGHS sees rows of similar magnitude."""
+    length = float(np.sqrt(np.einsum("ij,ij->i", points - center, points - center).max())) or 1.0
+    return primitive_wrenches(points, normals, mu, center=center, torque_scale=1.0 / length,
+                              n_edges=n_edges)
+
+
+def _edge_sums(count: int, edges: int) -> np.ndarray:
+    """The (count, count * edges) matrix whose row i sums contact i's edge weights."""
+    return np.kron(np.eye(count), np.ones(edges))
+
+
 def _force_lp(
     wrenches: np.ndarray, count: int, load: np.ndarray, min_force: float, ceiling, total: bool
 ):
@@ -60,7 +74,7 @@ def _force_lp(
     ``ceiling`` None means no upper limit.
     """
     edges = len(wrenches) // count
-    sums = np.kron(np.eye(count), np.ones(edges))  # row i sums contact i's edge weights
+    sums = _edge_sums(count, edges)
     a_ub = np.block([[sums, -np.ones((count, 1))], [-sums, np.zeros((count, 1))]])
     b_ub = np.concatenate((np.zeros(count), np.full(count, -min_force)))
     a_eq = np.hstack((wrenches.T, np.zeros((6, 1))))
@@ -113,11 +127,7 @@ def grasp_forces(
             f"min_force must be in [0, max_force = {max_force!r}] N, got {min_force!r}"
         )
     points = _as_float_array("points", points, (None, 3))
-    # Torques in units of force: scale by the grasp's size so HiGHS sees rows of similar magnitude.
-    length = float(np.sqrt(np.einsum("ij,ij->i", points - center, points - center).max())) or 1.0
-    wrenches = primitive_wrenches(
-        points, normals, mu, center=center, torque_scale=1.0 / length, n_edges=n_edges
-    )
+    wrenches = _scaled_wrenches(points, normals, mu, center, n_edges)
     count = len(points)
 
     load = np.zeros(6)
@@ -165,7 +175,6 @@ def _raise_infeasible(wrenches, count, load, mass, safety_factor, max_force, min
     )
 
 
-
 def weight_held(points, normals, mu, max_forces, *, mass, center,
                 gravity=(0.0, 0.0, -9.81), n_edges=8) -> bool:
     """Whether contacts whose normal forces are capped finger by finger hold the object's weight.
@@ -182,13 +191,11 @@ def weight_held(points, normals, mu, max_forces, *, mass, center,
     caps = _as_float_array("max_forces", max_forces, (len(points),))
     if not np.all(caps >= 0.0):
         raise ValueError(f"max_forces must be >= 0 N, got {caps.tolist()!r}")
-    length = float(np.sqrt(np.einsum("ij,ij->i", points - center, points - center).max())) or 1.0
-    wrenches = primitive_wrenches(points, normals, mu, center=center, torque_scale=1.0 / length,
-                                  n_edges=n_edges)
+    wrenches = _scaled_wrenches(points, normals, mu, center, n_edges)
     load = np.zeros(6)
     load[:3] = -mass * _as_float_array("gravity", gravity, (3,))
-    sums = np.kron(np.eye(len(points)), np.ones(n_edges))
-    result = linprog(np.zeros(len(wrenches)), A_ub=sums, b_ub=caps, A_eq=wrenches.T, b_eq=load,
+    result = linprog(np.zeros(len(wrenches)), A_ub=_edge_sums(len(points), n_edges), b_ub=caps,
+                     A_eq=wrenches.T, b_eq=load,
                      bounds=[(0.0, None)] * len(wrenches), method="highs",
                      options=_HIGHS_OPTIONS)
     if result.status not in (0, 2):

@@ -25,7 +25,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from adagrasp_drake.robot import hand
 from adagrasp_drake.robot.approach import FingerApproach
-from adagrasp_drake.control.finger_control import MAX_FINGERTIP_FORCE, ControlGains
+from adagrasp_drake.control.finger_control import ControlGains
 from adagrasp_drake.control.sequence_options import SequenceOptions
 from adagrasp_drake.sim.config_data import ByPlainData, config_fields, from_plain_data, plain_data
 from adagrasp_drake.systems import finger_controller, tactile
@@ -245,7 +245,7 @@ _RANGES = {
     "controller.overtravel_mm": (1.0, 50.0, " mm"),
     "controller.refined_overtravel_mm": (1.0, 50.0, " mm"),
     "controller.grasp_force_scale": (0.1, 10.0, ""),
-    "controller.min_grasp_force_n": (0.0, MAX_FINGERTIP_FORCE, " N"),
+    "controller.min_grasp_force_n": (0.0, hand.MAX_FINGERTIP_FORCE, " N"),
     "controller.grasp_time_s": (0.01, 5.0, " s"),
     "tactile.period_s": (1e-4, 0.02, " s"),
     "tactile.on_threshold_n": (0.0, 5.0, " N"),
