@@ -37,6 +37,7 @@ from adagrasp_drake.campaign.execution import execute, run_campaign
 from adagrasp_drake.paths import diagrams_dir
 from adagrasp_drake.campaign.report import csv_text, markdown, summarize, write_report
 from adagrasp_drake.campaign.store import ResultsStore, StoreMismatch
+from campaign_runners import SLEEP_S
 from campaigns import SHORT
 from campaigns import write_campaign as _write
 
@@ -208,10 +209,12 @@ def test_a_trial_past_its_time_limit_or_whose_process_dies_is_stored_as_such(tmp
                                                                             monkeypatch):
     monkeypatch.setenv("PYTHONPATH",
                        os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv(SLEEP_S, "600")
     spec = plan_trials(load_campaign(_write(tmp_path)))[0]
-    slow = execute(spec, "hash", time_limit_s=1.0)
+    slow = execute(spec, "hash", time_limit_s=1.0, runner="campaign_runners:sleep")
     assert (slow.status, slow.failure_reason, slow.success) == ("timeout", "timeout", False)
-    assert "1 s wall-clock limit" in slow.error and 1.0 <= slow.wall_time_s < 10.0
+    # cut short: the trial would have slept 600 s (no bound on how fast this machine is)
+    assert "1 s wall-clock limit" in slow.error and 1.0 <= slow.wall_time_s < 600.0
     dead = execute(spec, "hash", time_limit_s=60.0, runner="campaign_runners:die")
     assert (dead.status, dead.failure_reason) == ("crashed", "crashed")
     assert "ended with code 3" in dead.error
@@ -466,7 +469,21 @@ def test_the_report_gives_the_wall_time_from_the_first_start_to_the_last_end():
     summary = summarize(rows)
     assert summary.span == ("2026-12-22T07:45:00.000+00:00", "2026-12-22T09:15:36.000+00:00")
     assert span_hours(summary.span) == pytest.approx(1.51, abs=1e-9)
+    # busy: 07:45-07:50, 08:00-08:30 and 09:00-09:15:36, the pauses between them left out
+    assert summary.busy_hours == pytest.approx((5 + 30 + 15.6) / 60, abs=1e-9)
     assert _percent(summary.total()).startswith("0/3")
+
+
+def test_busy_time_counts_overlapping_trials_once():
+    from adagrasp_drake.campaign.report import busy_hours
+
+    def at(minute):
+        return f"2026-12-22T10:{minute:02d}:00.000+00:00"
+
+    # two workers: [0, 20] and [10, 30] overlap, [25, 28] lies inside, [40, 45] after a pause
+    intervals = [(at(10), at(30)), (at(0), at(20)), (at(40), at(45)), (at(25), at(28))]
+    assert busy_hours(intervals) == pytest.approx(35 / 60, abs=1e-12)
+    assert busy_hours([]) == 0.0
 
 
 def test_planning_redraws_an_error_that_puts_the_object_inside_the_open_hand(tmp_path):

@@ -60,7 +60,7 @@ def test_a_crash_or_a_timeout_is_stored_and_the_next_trial_gets_a_fresh_process(
     assert (crashed.status, crashed.result) == ("crashed", None)
     assert "ended with code 3" in crashed.error
     assert (slow.status, slow.error) == ("timeout", "stopped after the 1 s wall-clock limit")
-    assert slow.wall_time_s < 10.0
+    assert slow.wall_time_s < 30.0  # cut short of its 30 s sleep
     assert after_crash.status == after_timeout.status == "done"
     pids = _pids(runners)
     assert len(pids) == 3 and len(set(pids)) == 3

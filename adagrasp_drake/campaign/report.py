@@ -16,14 +16,16 @@ counted apart), and gathers:
   second pre-grasp, after the arm has turned it) against the true error, position
   ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
 * the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
-* the mean simulated and wall-clock duration of a finished trial per strategy, and the wall
-  time from the first trial's start to the last one's end;
+* the mean simulated and wall-clock duration of a finished trial per strategy, the wall time
+  from the first trial's start to the last one's end, and the busy part of it (while at least
+  one trial ran: the span without the pauses between runs);
 * the failed trials, each with the ``adagrasp replay`` command that re-runs it;
 * the runs of the campaign, each with the manifest of what ran it (code, libraries, machine,
   the campaign's identity) and any allowed change of identity.
 
 :func:`write_report` writes it as CSV and Markdown, and a PNG bar chart in the manner of the
-paper's Figure 23 (one panel per range, the objects along x, one bar per strategy).
+paper's Figure 23 (one panel per range, the objects and then all of them along x, one bar per
+strategy with its Wilson interval).
 """
 
 from __future__ import annotations
@@ -136,6 +138,8 @@ class Summary:
     store: str = "STORE"
     span: tuple[str, str] | None = None
     """When the first stored trial started and the last one finished (ISO 8601 UTC)."""
+    busy_hours: float = 0.0
+    """The hours of the span in which at least one trial ran (see :func:`busy_hours`)."""
 
     def total(self, *, object: str | None = None, error_range: str | None = None,
               strategy: str | None = None) -> Cell:
@@ -200,13 +204,31 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
                    paired=_paired(rows, strategies), redrawn=redrawn, failed=failed,
                    runs=list(runs), store=store,
                    span=(min(r.started_at for r in rows), max(r.finished_at for r in rows))
-                   if rows else None)
+                   if rows else None,
+                   busy_hours=busy_hours([(r.started_at, r.finished_at) for r in rows]))
 
 
 def span_hours(span: tuple[str, str]) -> float:
     """The hours between a span's two ISO 8601 times."""
     start, end = (datetime.fromisoformat(t) for t in span)
     return (end - start).total_seconds() / 3600.0
+
+
+def busy_hours(intervals: list[tuple[str, str]]) -> float:
+    """The hours covered by the union of the (start, end) ISO 8601 intervals: the time in which
+    at least one trial ran, so a campaign run in several sittings does not count its pauses."""
+    spans = sorted((datetime.fromisoformat(a), datetime.fromisoformat(b)) for a, b in intervals)
+    total, current = 0.0, None
+    for start, end in spans:
+        if current is not None and start <= current[1]:
+            current = (current[0], max(current[1], end))
+            continue
+        if current is not None:
+            total += (current[1] - current[0]).total_seconds()
+        current = (start, end)
+    if current is not None:
+        total += (current[1] - current[0]).total_seconds()
+    return total / 3600.0
 
 
 def _paired(rows: list[TrialRow], strategies: list[str]) -> dict[str, Paired]:
@@ -326,8 +348,9 @@ def markdown(summary: Summary) -> str:
     out += _md_table(rows)
     if summary.span is not None:
         out += ["", f"The trials ran from {summary.span[0]} to {summary.span[1]}: "
-                    f"{span_hours(summary.span):.2f} h of wall time, pauses between runs "
-                    "included."]
+                    f"{span_hours(summary.span):.2f} h of wall time, of which "
+                    f"{summary.busy_hours:.2f} h with at least one trial running (the rest are "
+                    "pauses between runs)."]
     out += ["", "## Failed trials", ""]
     out += [f"- {key} ({reason}): `adagrasp replay {summary.store} {key}`"
             for key, reason in summary.failed] or ["None."]
@@ -367,31 +390,39 @@ def csv_text(summary: Summary) -> str:
 
 
 def figure_png(summary: Summary) -> bytes:
-    """The bar chart: one panel per range, success rate (%) per object, a bar per strategy."""
+    """The bar chart: one panel per range, success rate (%) per object and over all of them
+    ("all", at the right), a bar per strategy with its Wilson 95 % interval."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    groups = summary.objects + ["all"]
     n = len(summary.ranges)
-    fig, axes = plt.subplots(n, 1, figsize=(max(6.0, 0.7 * len(summary.objects) + 2), 2.6 * n),
+    fig, axes = plt.subplots(n, 1, figsize=(max(6.0, 0.7 * len(groups) + 2), 2.6 * n),
                              sharex=True, squeeze=False)
     width = 0.8 / max(len(summary.strategies), 1)
     for ax, band in zip(axes[:, 0], summary.ranges):
         for k, strategy in enumerate(summary.strategies):
-            rates = [100.0 * summary.total(object=o, error_range=band, strategy=strategy).rate
-                     for o in summary.objects]
-            xs = [i + (k - (len(summary.strategies) - 1) / 2) * width
-                  for i in range(len(summary.objects))]
-            ax.bar(xs, [0.0 if math.isnan(r) else r for r in rates], width, label=strategy)
+            cells = [summary.total(object=None if o == "all" else o, error_range=band,
+                                   strategy=strategy) for o in groups]
+            rates = [0.0 if not c.trials else 100.0 * c.rate for c in cells]
+            bounds = [tuple(100.0 * v for v in c.interval) if c.trials else (0.0, 0.0)
+                      for c in cells]
+            errors = [[r - low for r, (low, _) in zip(rates, bounds)],
+                      [high - r for r, (_, high) in zip(rates, bounds)]]
+            xs = [i + (k - (len(summary.strategies) - 1) / 2) * width for i in range(len(groups))]
+            ax.bar(xs, rates, width, yerr=errors, capsize=2, error_kw={"elinewidth": 0.8},
+                   label=strategy)
+        ax.axvline(len(groups) - 1.5, color="0.6", linewidth=0.8)
         ax.set_ylim(0, 105)
         ax.set_ylabel("success %")
-        ax.set_title(f"{band} pose error", fontsize=10)
+        ax.set_title(f"{band} pose error (bars: Wilson 95 % interval)", fontsize=10)
         ax.grid(axis="y", alpha=0.3)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=8, frameon=False)
-    axes[-1, 0].set_xticks(range(len(summary.objects)))
-    axes[-1, 0].set_xticklabels(summary.objects, rotation=45, ha="right", fontsize=8)
+    axes[-1, 0].set_xticks(range(len(groups)))
+    axes[-1, 0].set_xticklabels(groups, rotation=45, ha="right", fontsize=8)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.12 / n))
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110)
