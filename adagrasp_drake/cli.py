@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -374,7 +375,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     run = run_campaign(config, store, backend=args.backend, workers=args.workers,
                        scheduler=args.scheduler, progress=not args.no_progress,
                        retry_unfinished=args.retry_unfinished,
-                       allow_identity_change=args.allow_identity_change)
+                       allow_identity_change=args.allow_identity_change,
+                       command=shlex.join(["adagrasp", *args.argv]))
     print(f"{store}: {run.planned} trials planned, {run.already_stored} already stored, "
           f"{run.ran} run now in {run.wall_time_s:.0f} s ({run.successes} successes, "
           f"{run.unfinished} did not finish)")
@@ -570,7 +572,9 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``adagrasp`` console script; returns the exit code."""
     parser = _parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.argv = argv
     try:
         return args.run(args)
     except ValueError as error:

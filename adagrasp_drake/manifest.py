@@ -127,6 +127,11 @@ def describe(manifest: dict) -> list[str]:
              f"{manifest.get('platform')}; {cpu.get('model')} x {cpu.get('count')}; numpy simd "
              f"{' '.join(manifest.get('numpy_simd') or []) or '-'}, openblas "
              f"{manifest.get('openblas_kernels') or '-'}"]
+    execution = manifest.get("execution")
+    if execution:
+        lines.append(f"{execution.get('backend')} backend, "
+                     f"{execution.get('workers') or '?'} workers"
+                     + (f": `{execution['command']}`" if execution.get("command") else ""))
     identity = manifest.get("identity")
     if identity:
         lines.append("identity " + identity.get("digest", "?") + " (" + ", ".join(

@@ -383,7 +383,10 @@ def test_the_report_counts_what_the_store_holds(uninterrupted, tmp_path, capsys)
     for strategy, n, k in total:
         assert (int(cells["all", "all", strategy][4]),
                 int(cells["all", "all", strategy][5])) == (n, k)
-    assert "4 trials stored of the 4 planned." in out
+    assert f"4 trials stored of the 4 planned, read from `{uninterrupted}`" in out
+    config = uninterrupted.parent / "tiny.yaml"
+    assert (f"local backend, 2 workers: `adagrasp campaign {config} --store {uninterrupted} "
+            "--workers 2 --no-progress`") in out
     assert (tmp_path / "tiny.md").read_text() == out.split("\nwrote ")[0].rstrip("\n") + "\n"
     assert (tmp_path / "tiny.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -415,6 +418,25 @@ def test_a_store_with_no_trials_gives_no_report(tmp_path, capsys):
     assert cli.main(["report", str(path)]) == 2
     assert "holds no trials" in capsys.readouterr().err
     assert cli.main(["report", str(tmp_path / "nope.sqlite")]) == 2
+
+
+def test_the_report_states_the_configuration_and_each_objects_rule_ranges(tmp_path):
+    from adagrasp_drake.campaign.plan import object_ranges
+    from adagrasp_drake.campaign.report import configuration_lines
+
+    bands = configuration_lines(load_campaign(_write(tmp_path)))
+    assert bands[0] == "- objects (2): sphere_d72, cuboid_50x50x100"
+    assert bands[1] == ("- strategies: force_coordination, adaptive; 1 trials per object, "
+                        "range and strategy; seed 11")
+    assert bands[2] == "- ranges: small Δp 0-4 mm, turns of non-rotating bodies within ±3°"
+    rules = load_campaign(_write(tmp_path, "objects: [sphere_d72, block_31x62x100]\n", "r.yaml"))
+    text = configuration_lines(rules)[2]
+    for name in rules.objects:
+        small, medium, large = object_ranges(name, rules)
+        assert f"{name} {small.shift_min_mm:g}-{small.shift_max_mm:g}" in text
+        assert f"{medium.shift_min_mm:g}-{medium.shift_max_mm:g}" in text
+        assert large.shift_max_mm == 50.0
+    assert "block_31x62x100 0-" in text and "°)" in text  # a non-rotating body's turns
 
 
 def test_the_estimation_error_takes_each_component_from_its_first_estimate():

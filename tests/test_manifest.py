@@ -49,3 +49,13 @@ def test_describe_gives_the_version_libraries_machine_and_identity_in_four_lines
     assert f"drake {m['drake']}" in lines[1] and f"numpy {m['numpy']}" in lines[1]
     assert m["cpu"]["model"] in lines[2]
     assert lines[3] == "identity d1 (campaign c1)"
+
+
+def test_describe_gives_how_a_campaign_run_was_started():
+    m = manifest.run_manifest({"digest": "d1", "campaign": "c1"})
+    m["execution"] = {"backend": "local", "workers": 2,
+                      "command": "adagrasp campaign c.yaml --store s.sqlite --workers 2"}
+    lines = manifest.describe(m)
+    assert lines[3] == ("local backend, 2 workers: "
+                        "`adagrasp campaign c.yaml --store s.sqlite --workers 2`")
+    assert lines[4] == "identity d1 (campaign c1)"

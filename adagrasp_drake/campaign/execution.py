@@ -228,17 +228,21 @@ def run_campaign(config: CampaignConfig, store_path: str | Path, *, backend: str
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = True, retry_unfinished: bool = False,
                  allow_identity_change: bool = False,
-                 runner: str = DEFAULT_RUNNER) -> CampaignRun:
+                 runner: str = DEFAULT_RUNNER, command: str | None = None) -> CampaignRun:
     """Run the trials of ``config`` that ``store_path`` does not hold yet (see the module
     docstring). ``retry_unfinished`` first forgets stored errors, timeouts and crashes.
     Raises ValueError for a bad configuration, backend or worker count, an unreachable
     scheduler, a store of another campaign, or one run under another identity (unless
-    ``allow_identity_change``, which the store records), before any trial is written."""
+    ``allow_identity_change``, which the store records), before any trial is written. The run's
+    record in the store keeps the backend, the worker count and ``command`` (the command line
+    that started it, when given)."""
     config.validate()
     specs = plan_trials(config)
     digest = config.digest()
-    manifest = run_manifest(campaign_identity(config))
     pool = open_backend(backend, workers, scheduler)
+    manifest = run_manifest(campaign_identity(config))
+    manifest["execution"] = {"backend": backend, "workers": getattr(pool, "workers", None),
+                             "command": command}
     start = time.monotonic()
     try:
         with ResultsStore(store_path, config_hash=digest, create=True,

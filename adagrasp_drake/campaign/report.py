@@ -39,7 +39,7 @@ from datetime import datetime
 from pathlib import Path
 
 from adagrasp_drake import objects
-from adagrasp_drake.campaign.plan import CampaignConfig, plan_trials
+from adagrasp_drake.campaign.plan import CampaignConfig, object_ranges, plan_trials
 from adagrasp_drake.files import write_atomically
 from adagrasp_drake.manifest import describe
 from adagrasp_drake.campaign.store import RunRecord, TrialRow
@@ -140,6 +140,8 @@ class Summary:
     """When the first stored trial started and the last one finished (ISO 8601 UTC)."""
     busy_hours: float = 0.0
     """The hours of the span in which at least one trial ran (see :func:`busy_hours`)."""
+    config: CampaignConfig | None = None
+    """The campaign's configuration, as its store records it."""
 
     def total(self, *, object: str | None = None, error_range: str | None = None,
               strategy: str | None = None) -> Cell:
@@ -205,7 +207,8 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
                    runs=list(runs), store=store,
                    span=(min(r.started_at for r in rows), max(r.finished_at for r in rows))
                    if rows else None,
-                   busy_hours=busy_hours([(r.started_at, r.finished_at) for r in rows]))
+                   busy_hours=busy_hours([(r.started_at, r.finished_at) for r in rows]),
+                   config=config)
 
 
 def span_hours(span: tuple[str, str]) -> float:
@@ -302,8 +305,11 @@ def markdown(summary: Summary) -> str:
     """The whole report as Markdown."""
     stored = summary.total().trials
     of = "" if summary.planned is None else f" of the {summary.planned} planned"
-    out = ["# Campaign report", "", f"{stored} trials stored{of}.", "",
-           "## Success rate (successes/trials, rate, Wilson 95 % interval)", ""]
+    out = ["# Campaign report", "", f"{stored} trials stored{of}, read from `{summary.store}` "
+           f"by `adagrasp report {summary.store}`.", ""]
+    if summary.config is not None:
+        out += ["## Campaign", ""] + configuration_lines(summary.config) + [""]
+    out += ["## Success rate (successes/trials, rate, Wilson 95 % interval)", ""]
     out += _md_table(success_table(summary))
     if summary.paired:
         first = next(iter(summary.paired.values()))
@@ -362,6 +368,27 @@ def markdown(summary: Summary) -> str:
     if not summary.runs:
         out += ["No run recorded (a store written before manifests were kept)."]
     return "\n".join(out) + "\n"
+
+
+def configuration_lines(config: CampaignConfig) -> list[str]:
+    """The campaign's configuration as Markdown list items (mm and degrees)."""
+    if config.ranges:
+        ranges = "; ".join(f"{r.name} Δp {r.shift_min_mm:g}-{r.shift_max_mm:g} mm, turns of "
+                           f"non-rotating bodies within ±{r.angle_max_deg:g}°"
+                           for r in config.ranges)
+    else:
+        ranges = ("from each object's compensation rule: small Δp <= ε1, medium ε1 < Δp <= ε2, "
+                  "large ε2 < Δp <= 50 mm (turns up to θε, θε and half the symmetry period); "
+                  "per object, Δp in mm (largest turn in degrees): "
+                  + "; ".join(f"{name} " + ", ".join(
+                      f"{r.shift_min_mm:g}-{r.shift_max_mm:g}"
+                      + (f" (±{r.angle_max_deg:g}°)" if r.angle_max_deg else "")
+                      for r in object_ranges(name, config)) for name in config.objects))
+    return [f"- objects ({len(config.objects)}): {', '.join(config.objects)}",
+            f"- strategies: {', '.join(config.strategies)}; {config.trials_per_cell} trials "
+            f"per object, range and strategy; seed {config.seed}",
+            f"- ranges: {ranges}",
+            f"- trial wall-clock limit {config.trial_time_limit_s:g} s"]
 
 
 def _md_table(rows: list[list[str]]) -> list[str]:
