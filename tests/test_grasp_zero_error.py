@@ -3,8 +3,7 @@ of each trial with the same scenario and seed (split from tests/test_grasp_trial
 files run in parallel).
 
 The trials are simulated once (a module-scoped fixture) and shared by the tests that judge them;
-a repetition simulates again the first :data:`PREFIX_S` of a trial, except the one that compares
-the command line's whole trial (the adaptive one, with tactile noise) with the API's.
+a repetition simulates again the first :data:`PREFIX_S` of a trial.
 """
 
 import contextlib
@@ -73,18 +72,17 @@ def test_the_command_line_writes_the_figure_and_the_replay(zero_error):
     assert "<html" in text.lower() and len(text) > 100_000
 
 
-def test_the_command_line_gives_the_result_of_the_api_for_the_same_scenario_and_seed(zero_error):
-    """A fresh run through the API against the fixture's through the command line (which also
-    recorded a replay), with tactile noise, so that the seeding counts through the estimates
-    and decisions: the one whole trial simulated twice."""
-    again = run_trial(_zero_error_scenario("adaptive"))[0].to_json()
-    first = dict(zero_error["adaptive"])
-    for volatile in ("wall_time_s", "real_time_factor"):
-        first.pop(volatile)
-        again.pop(volatile)
-    # exact: the same scenario and seed through the same code in one process (the CLI's JSON
-    # parses back to the same floats)
-    assert again == first
+def test_the_command_line_runs_the_scenario_the_api_builds_from_the_same_file_and_flags(
+        zero_error):
+    """The command line's trial (the fixture's, with tactile noise) ran exactly the scenario,
+    rule, plan and models that the API's scenario of the same file and flags names: their
+    identities agree. That the same scenario and seed then give the same result, through the
+    command line too, is the replay's test (tests/test_campaign.py: a stored adaptive trial
+    simulated again by ``adagrasp replay``) and the repetitions below."""
+    from adagrasp_drake.sim.identity import scenario_identity
+
+    assert zero_error["adaptive"]["manifest"]["identity"] == scenario_identity(
+        _zero_error_scenario("adaptive"))
 
 
 @pytest.mark.parametrize("strategy", ("impedance", "force_coordination"))
