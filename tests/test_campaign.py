@@ -336,7 +336,14 @@ def test_every_stored_trial_keeps_its_scenario_and_the_manifest_of_what_ran_it(u
     with ResultsStore(uninterrupted) as s:
         rows, runs, stored_identity = s.rows(), s.runs(), s.identity
     assert stored_identity == campaign_identity(config)
-    assert len(runs) == 1 and runs[0].manifest == run_manifest(stored_identity)
+    assert len(runs) == 1
+    recorded = dict(runs[0].manifest)
+    config_path = uninterrupted.parent / "tiny.yaml"
+    assert recorded.pop("execution") == {
+        "backend": "local", "workers": 2,
+        "command": f"adagrasp campaign {config_path} --store {uninterrupted} --workers 2 "
+                   "--no-progress"}
+    assert recorded == run_manifest(stored_identity)
     here = run_manifest()
     for row in rows:
         assert row.scenario == plain_data(planned[row.key].scenario)
