@@ -503,6 +503,28 @@ def test_the_report_gives_the_wall_time_from_the_first_start_to_the_last_end():
     assert _percent(summary.total()).startswith("0/3")
 
 
+def test_the_report_counts_the_pushed_trials_whose_supervisor_still_held_the_object():
+    from adagrasp_drake.campaign.report import markdown, summarize
+
+    def row(index, strategy, reason, last_phase):
+        return SimpleNamespace(
+            object="sphere_d50", error_range="large", trial_index=index, strategy=strategy,
+            success=reason is None, failure_reason=reason, key=f"{strategy}{index}",
+            status="done", started_at="2026-12-22T08:00:00.000+00:00",
+            finished_at="2026-12-22T08:00:20.000+00:00", sim_time_s=10.0, wall_time_s=20.0,
+            result={"compensation": "arm", "estimates": [],
+                    "phases": [{"name": "lift"}, {"name": last_phase}]})
+
+    rows = [row(0, "adaptive", "pushed", "success"), row(1, "adaptive", "pushed", "failed"),
+            row(2, "adaptive", None, "success"), row(3, "adaptive", "dropped", "failed"),
+            row(0, "force_coordination", "pushed", "failed")]
+    summary = summarize(rows)
+    assert summary.pushed_held == {"adaptive": 1}
+    text = markdown(summary)
+    assert "| adaptive | dropped 1, pushed 2 | 1 |" in text
+    assert "| force_coordination | pushed 1 | 0 |" in text
+
+
 def test_busy_time_counts_overlapping_trials_once():
     from adagrasp_drake.campaign.report import busy_hours
 

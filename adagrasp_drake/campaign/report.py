@@ -15,7 +15,10 @@ counted apart), and gathers:
   estimate (the pre-grasp's, before any compensation; a non-rotating body's position comes from its
   second pre-grasp, after the arm has turned it) against the true error, position
   ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
-* the compensation chosen per range (none, finger, arm) and the failure reasons per strategy;
+* the compensation chosen per range (none, finger, arm) and the failure reasons per strategy,
+  with the ``pushed`` trials whose supervisor still lifted, held and shook the object (the judge
+  fails a grasp made after the object moved more than ``max_pregrasp_push_mm``, whatever came
+  of it);
 * the mean simulated and wall-clock duration of a finished trial per strategy, the wall time
   from the first trial's start to the last one's end, and the busy part of it (while at least
   one trial ran: the span without the pauses between runs);
@@ -134,6 +137,8 @@ class Summary:
     paired: dict[str, Paired] = field(default_factory=dict)
     redrawn: dict[str, int] = field(default_factory=dict)
     failed: list[tuple[str, str]] = field(default_factory=list)
+    pushed_held: Counter = field(default_factory=Counter)
+    """Per strategy, the ``pushed`` trials whose supervisor reached its ``success`` phase."""
     runs: list[RunRecord] = field(default_factory=list)
     store: str = "STORE"
     span: tuple[str, str] | None = None
@@ -172,7 +177,7 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
     reasons: dict[str, Counter] = defaultdict(Counter)
     sim_time: dict[str, list[float]] = defaultdict(list)
     wall_time: dict[str, list[float]] = defaultdict(list)
-    failed = []
+    failed, pushed_held = [], Counter()
     for row in rows:
         cells[row.object, row.error_range, row.strategy].add(row)
         if not row.success:
@@ -183,6 +188,8 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
         sim_time[row.strategy].append(row.sim_time_s)
         wall_time[row.strategy].append(row.wall_time_s)
         result = row.result
+        if row.failure_reason == "pushed" and _held(result):
+            pushed_held[row.strategy] += 1
         if row.strategy == "adaptive":
             compensation[row.error_range][result["compensation"]] += 1
         if result.get("estimates"):
@@ -204,11 +211,18 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
                    compensation=dict(compensation), reasons=dict(reasons),
                    sim_time_s=dict(sim_time), wall_time_s=dict(wall_time), planned=planned,
                    paired=_paired(rows, strategies), redrawn=redrawn, failed=failed,
+                   pushed_held=pushed_held,
                    runs=list(runs), store=store,
                    span=(min(r.started_at for r in rows), max(r.finished_at for r in rows))
                    if rows else None,
                    busy_hours=busy_hours([(r.started_at, r.finished_at) for r in rows]),
                    config=config)
+
+
+def _held(result: dict) -> bool:
+    """Whether the trial's supervisor finished its lift, hold and shake."""
+    phases = result.get("phases") or []
+    return bool(phases) and phases[-1]["name"] == "success"
 
 
 def span_hours(span: tuple[str, str]) -> float:
@@ -341,11 +355,16 @@ def markdown(summary: Summary) -> str:
         rows.append([band, *(str(counts.get(k, 0)) for k in ("none", "finger", "arm"))])
     out += _md_table(rows)
     out += ["", "## Failure reasons", ""]
-    rows = [["strategy", "reasons"]]
+    rows = [["strategy", "reasons", "pushed, yet lifted and held"]]
     for strategy in summary.strategies:
         counts = summary.reasons.get(strategy, Counter())
-        rows.append([strategy, ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "-"])
+        rows.append([strategy, ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "-",
+                     str(summary.pushed_held.get(strategy, 0))])
     out += _md_table(rows)
+    out += ["", "A trial is `pushed` when the object moved more than the scenario's "
+                "`sequence.max_pregrasp_push_mm` before the grasp: the grasp then ran on a stale "
+                "estimate, and fails whatever came of it. The last column counts those whose "
+                "supervisor still lifted, held and shook the object."]
     out += ["", "## Duration of a finished trial", ""]
     rows = [["strategy", "trials", "mean simulated s", "mean wall s"]]
     for strategy in summary.strategies:
