@@ -457,6 +457,21 @@ def test_the_estimation_error_takes_each_component_from_its_first_estimate():
         "dx_mm": None, "dy_mm": 1.0, "dtheta_deg": None}
 
 
+def test_an_angle_error_is_taken_modulo_the_bodys_symmetry_period():
+    from adagrasp_drake.campaign.report import ErrorStats, _add_estimate
+
+    stats = ErrorStats()
+    truth = {"dx_mm": 1.0, "dy_mm": 0.0, "dtheta_deg": -89.5}
+    # a cuboid (period 180 deg): an estimate of +90.1 deg stands 0.4 deg from the truth
+    _add_estimate(stats, {"dx_mm": 4.0, "dy_mm": 4.0, "dtheta_deg": 90.1}, truth, math.pi)
+    # a square cuboid (period 90 deg): -44 deg is 45.5 deg from the truth, wrapped to 44.5
+    _add_estimate(stats, {"dx_mm": 1.0, "dy_mm": 0.0, "dtheta_deg": -44.0}, truth, math.pi / 2)
+    # a rotating body: no turn to compare
+    _add_estimate(stats, {"dx_mm": 1.0, "dy_mm": 0.0, "dtheta_deg": 10.0}, truth, None)
+    assert stats.position_mm == pytest.approx([5.0, 0.0, 0.0], abs=1e-12)
+    assert stats.angle_deg == pytest.approx([0.4, 44.5], abs=1e-9)
+
+
 def test_the_wilson_interval_matches_its_closed_form_and_stays_in_zero_one():
     from adagrasp_drake.campaign.report import wilson_interval
 

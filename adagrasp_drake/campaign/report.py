@@ -14,7 +14,8 @@ counted apart), and gathers:
 * the estimation error of the trials that estimated (``adaptive``): each component's first
   estimate (the pre-grasp's, before any compensation; a non-rotating body's position comes from its
   second pre-grasp, after the arm has turned it) against the true error, position
-  ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees, mean and max per shape;
+  ``|(Δx̂, Δŷ) - (Δx, Δy)|`` in mm and ``|Δθ̂ - Δθ|`` in degrees (modulo the body's symmetry
+  period), mean and max per shape;
 * the compensation chosen per range (none, finger, arm) and the failure reasons per strategy,
   with the ``pushed`` trials whose supervisor still lifted, held and shook the object (the judge
   fails a grasp made after the object moved more than ``max_pregrasp_push_mm``, whatever came
@@ -45,6 +46,7 @@ from adagrasp_drake import objects
 from adagrasp_drake.campaign.plan import CampaignConfig, object_ranges, plan_trials
 from adagrasp_drake.files import write_atomically
 from adagrasp_drake.manifest import describe
+from adagrasp_drake.sensing.pose_fit import wrap
 from adagrasp_drake.campaign.store import RunRecord, TrialRow
 
 Z95 = 1.959963984540054
@@ -194,7 +196,7 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
             compensation[row.error_range][result["compensation"]] += 1
         if result.get("estimates"):
             _add_estimate(estimation[_shape(row.object)], first_estimate(result["estimates"]),
-                          result["true_error"], objects.get(row.object).rotating)
+                          result["true_error"], objects.get(row.object).symmetry_period)
     names = list(dict.fromkeys(row.object for row in rows))
     strategies = list(dict.fromkeys(row.strategy for row in rows))
     planned, redrawn = None, {}
@@ -275,12 +277,16 @@ def first_estimate(estimates: list[dict]) -> dict:
             for key in ("dx_mm", "dy_mm", "dtheta_deg")}
 
 
-def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, rotating: bool) -> None:
+def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, period: float | None) -> None:
+    """Add an estimate's errors; a turn's is taken modulo the body's symmetry ``period`` (rad;
+    None for a rotating body, whose turn is not estimated): a turn by a whole period is the
+    same pose."""
     if estimate["dx_mm"] is not None and estimate["dy_mm"] is not None:
         stats.position_mm.append(math.hypot(estimate["dx_mm"] - truth["dx_mm"],
                                             estimate["dy_mm"] - truth["dy_mm"]))
-    if estimate["dtheta_deg"] is not None and not rotating:
-        stats.angle_deg.append(abs(estimate["dtheta_deg"] - truth["dtheta_deg"]))
+    if estimate["dtheta_deg"] is not None and period is not None:
+        turn = math.radians(estimate["dtheta_deg"] - truth["dtheta_deg"])
+        stats.angle_deg.append(abs(math.degrees(wrap(turn, period))))
 
 
 def _percent(cell: Cell) -> str:
