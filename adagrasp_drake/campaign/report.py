@@ -44,6 +44,7 @@ from pathlib import Path
 
 from adagrasp_drake import objects
 from adagrasp_drake.campaign.plan import CampaignConfig, object_ranges, plan_trials
+from adagrasp_drake.control.messages import Phase
 from adagrasp_drake.files import write_atomically
 from adagrasp_drake.manifest import describe
 from adagrasp_drake.sensing.pose_fit import wrap
@@ -224,7 +225,7 @@ def summarize(rows: list[TrialRow], config: CampaignConfig | None = None, *,
 def _held(result: dict) -> bool:
     """Whether the trial's supervisor finished its lift, hold and shake."""
     phases = result.get("phases") or []
-    return bool(phases) and phases[-1]["name"] == "success"
+    return bool(phases) and phases[-1]["name"] == Phase.SUCCESS.value
 
 
 def span_hours(span: tuple[str, str]) -> float:
