@@ -53,8 +53,8 @@ def row_text(key: str, row: dict) -> str:
         "-" if v is None else f"{v:+.1f}" for v in (first["dx_mm"], first["dy_mm"],
                                                     first["dtheta_deg"]))
     position, angle = estimate_error(result) if result else (None, None)
-    error = "-" if position is None else f"{position:.2f} mm" + (
-        "" if angle is None else f", {angle:.2f} deg")
+    error = ", ".join(([] if position is None else [f"{position:.2f} mm"])
+                      + ([] if angle is None else [f"{angle:.2f} deg"])) or "-"
     decisions = "/".join(result.get("decisions") or []) or "-"
     push = result.get("pregrasp_object_shift_mm")
     return (f"  {key:<34} {outcome:<18} {decisions:<22} {estimate:<22} {error:<20} "

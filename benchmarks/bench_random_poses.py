@@ -74,16 +74,17 @@ def specs(poses: list[dict], ideal: bool = False) -> list[TrialSpec]:
 
 
 def estimate_error(result: dict) -> tuple[float | None, float | None]:
-    """The first estimate's position error (mm) and angle error (degrees; None if not
-    estimated, or for a rotating body, whose turn is not one), against the true pose error."""
+    """The first estimate's position error (mm; None where the contacts could not see the shift)
+    and angle error (degrees; None if not estimated, or for a rotating body, whose turn is not
+    one), against the true pose error."""
     if not result.get("estimates"):
         return None, None
     first, true = result["estimates"][0], result["true_error"]
-    dx = (first["dx_mm"] or 0.0) - true["dx_mm"]
-    dy = (first["dy_mm"] or 0.0) - true["dy_mm"]
+    position = (None if first["dx_mm"] is None or first["dy_mm"] is None else
+                math.hypot(first["dx_mm"] - true["dx_mm"], first["dy_mm"] - true["dy_mm"]))
     angle = (None if first["dtheta_deg"] is None or objects.get(result["object"]).rotating
              else abs(first["dtheta_deg"] - true["dtheta_deg"]))
-    return math.hypot(dx, dy), angle
+    return position, angle
 
 
 def table(rows: dict[str, dict]) -> str:

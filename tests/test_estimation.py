@@ -8,6 +8,7 @@ import pytest
 
 from adagrasp_drake import objects
 from adagrasp_drake.objects.pose import PoseError
+from adagrasp_drake.sim.trial import estimate_json
 from adagrasp_drake.sensing.estimation import (
     DEFAULT_OUTLIER_THRESHOLD,
     Contact,
@@ -138,12 +139,19 @@ def test_two_stage_cuboid_angle_first_then_position_after_the_correction():
     # exact: undetermined components are set to 0.0 (the null direction has dx, dy parts of
     # about 0.4 and 0.9, far above the 1e-6 that decides it)
     assert (first.dx, first.dy) == (0.0, 0.0)
+    assert first.unseen == ("dx", "dy")
+    # ... and a trial reports them as unknown, not as an estimated zero shift.
+    reported = estimate_json(first)
+    assert reported["dx_mm"] is None and reported["dy_mm"] is None
+    assert reported["dtheta_deg"] == pytest.approx(25.0, abs=1e-3)
     # The arm turns the hand by the angle; the second pre-grasp touches three faces.
     corrected = PoseError(error.dx, error.dy, 0.0)
     points, _, _ = world_contacts(obj, side_surface_points(obj, CUBOID_5), corrected, YAWED)
     second = estimate_pose_error(obj, YAWED, points, components="position")
     assert_exact(obj, second, corrected)
     assert second.dtheta == 0.0  # exact: the "position" stage reports the constant 0.0
+    assert second.unseen == ()
+    assert None not in estimate_json(second).values()
 
 
 def test_angle_stage_reports_a_determined_shift_too():

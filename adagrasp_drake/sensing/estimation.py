@@ -45,6 +45,7 @@ from adagrasp_drake.sensing.pose_fit import (
     AMBIGUITY_MARGIN,
     Fit,
     Problem,
+    UNKNOWNS,
     Refusal,
     describe_null,
     length_scale,
@@ -117,7 +118,8 @@ class PoseErrorEstimate:
     ``ignored`` (contacts on a flat top or bottom face) index the input contacts. ``valid`` is
     False with a ``reason`` when the contacts cannot give the requested components; then every
     number is 0. ``undetermined`` names components (``"dx"``, ``"dy"``, ``"dtheta"``) or directions
-    the contacts cannot see; an undetermined component is reported as 0. ``notes`` explain
+    the contacts cannot see; ``unseen`` names every component that any of them touches, and each
+    is reported as 0 (a direction along neither axis zeroes both dx and dy). ``notes`` explain
     rejections, ignored contacts and the like. ``search`` (set by the pose estimator system on a
     refused estimate; None otherwise) is the pose error to look from next: the least motion
     agreeing with the contacts and the paths where fingers met nothing
@@ -133,6 +135,7 @@ class PoseErrorEstimate:
     valid: bool
     reason: str
     undetermined: tuple[str, ...] = ()
+    unseen: tuple[str, ...] = ()
     ignored: tuple[int, ...] = ()
     notes: tuple[str, ...] = ()
     search: PoseError | None = None
@@ -342,7 +345,7 @@ def _conclude(problem: Problem, fit: Fit, used: tuple[int, ...], rejected: tuple
         dx=values[0], dy=values[1], dtheta=values[2],
         residual_rms=float(np.sqrt(np.mean(fit.residuals**2))),
         contacts_used=used, rejected=rejected, valid=True, reason="", undetermined=labels,
-        ignored=ignored, notes=tuple(notes),
+        unseen=tuple(UNKNOWNS[k] for k in sorted(unseen)), ignored=ignored, notes=tuple(notes),
     )
 
 

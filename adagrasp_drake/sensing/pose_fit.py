@@ -16,7 +16,7 @@ import numpy as np
 
 from adagrasp_drake.objects import ObjectModel, Polygon
 
-_NAMES = ("dx", "dy", "dtheta")
+UNKNOWNS = ("dx", "dy", "dtheta")
 """The unknowns' names, as an undetermined component is reported."""
 RANK_TOL = 1e-6
 """Singular values of the (length-scaled) Jacobian below this fraction of the largest are zero."""
@@ -183,7 +183,7 @@ def null_space(jacobian: np.ndarray) -> np.ndarray:
 def describe_null(null: np.ndarray, free: tuple[int, ...], length: float) -> tuple[str, ...]:
     """Names of the unknowns lying in the null space, then descriptions of its other directions."""
     aligned = [k for k in range(len(free)) if np.linalg.norm(null[k]) > 1.0 - 1e-6]
-    labels = [_NAMES[free[k]] for k in aligned]
+    labels = [UNKNOWNS[free[k]] for k in aligned]
     projector = null @ null.T
     for k in aligned:
         projector[k, :] = 0.0
@@ -206,6 +206,6 @@ def describe_shift(direction: np.ndarray) -> str:
     unit = direction / np.linalg.norm(direction)
     for k in (0, 1):
         if abs(unit[k]) > 1.0 - 1e-6:
-            return _NAMES[k]
+            return UNKNOWNS[k]
     unit = unit * np.sign(unit[np.argmax(np.abs(unit))])
     return f"the shift along ({unit[0]:+.3f}, {unit[1]:+.3f}) in the nominal object frame"

@@ -57,6 +57,7 @@ from adagrasp_drake.manifest import run_manifest
 from adagrasp_drake.grasp.planning import grasp_quality
 from adagrasp_drake.sim.scenario import Scenario
 from adagrasp_drake.sim.scene import real_object
+from adagrasp_drake.sensing.estimation import PoseErrorEstimate
 from adagrasp_drake.control.messages import Phase
 
 SLIP_LIMIT = 0.010
@@ -420,10 +421,9 @@ def judge(grasp: GraspDiagram, context, log: TrialLog, wall_time: float, *,
     return TrialResult(
         object=obj.name, strategy=scenario.strategy, seed=scenario.seed,
         true_error=_error_json(error.dx, error.dy, error.dtheta),
-        estimated_error=None if estimate is None else _error_json(
-            estimate.dx, estimate.dy, estimate.dtheta, estimate.undetermined),
+        estimated_error=None if estimate is None else estimate_json(estimate),
         compensation=compensation,
-        estimates=[_error_json(e.dx, e.dy, e.dtheta, e.undetermined) for e in memory.estimates],
+        estimates=[estimate_json(e) for e in memory.estimates],
         decisions=list(memory.decisions),
         searches=[_error_json(e.dx, e.dy, e.dtheta) for e in memory.searches],
         success=reason is None, failure_reason=reason,
@@ -452,11 +452,18 @@ def _fault_text(faults) -> str:
     return "; ".join(part for part in parts if part)
 
 
-def _error_json(dx: float, dy: float, dtheta: float, undetermined=()) -> dict:
-    """mm and degrees; components the contacts could not see are null."""
-    return {"dx_mm": None if "dx" in undetermined else round(dx * 1000.0, 3),
-            "dy_mm": None if "dy" in undetermined else round(dy * 1000.0, 3),
-            "dtheta_deg": None if "dtheta" in undetermined else round(math.degrees(dtheta), 3)}
+def _error_json(dx: float, dy: float, dtheta: float, unseen=()) -> dict:
+    """mm and degrees; the ``unseen`` components are null."""
+    return {"dx_mm": None if "dx" in unseen else round(dx * 1000.0, 3),
+            "dy_mm": None if "dy" in unseen else round(dy * 1000.0, 3),
+            "dtheta_deg": None if "dtheta" in unseen else round(math.degrees(dtheta), 3)}
+
+
+def estimate_json(estimate: PoseErrorEstimate) -> dict:
+    """An estimate as the trial reports it: mm and degrees, null where the contacts could not see
+    the component (it holds 0, or the compensation already made, and is no estimate), so that
+    no report counts it as one."""
+    return _error_json(estimate.dx, estimate.dy, estimate.dtheta, estimate.unseen)
 
 
 def _final_contacts(grasp: GraspDiagram, log: TrialLog, X_WO: RigidTransform, plant,
