@@ -25,6 +25,7 @@ import numpy as np
 from adagrasp_drake import objects
 from adagrasp_drake.campaign.execution import LocalPool
 from adagrasp_drake.campaign.plan import TrialSpec
+from adagrasp_drake.campaign.report import estimate_errors
 from adagrasp_drake.campaign.worker import DEFAULT_RUNNER
 from adagrasp_drake.files import write_atomically
 from adagrasp_drake.sim.scenario import Scenario
@@ -74,17 +75,13 @@ def specs(poses: list[dict], ideal: bool = False) -> list[TrialSpec]:
 
 
 def estimate_error(result: dict) -> tuple[float | None, float | None]:
-    """The first estimate's position error (mm; None where the contacts could not see the shift)
-    and angle error (degrees; None if not estimated, or for a rotating body, whose turn is not
-    one), against the true pose error."""
+    """The first estimate's :func:`~adagrasp_drake.campaign.report.estimate_errors` against the
+    true pose error: position (mm) and angle (degrees, modulo the body's symmetry), each None
+    where it was not estimated."""
     if not result.get("estimates"):
         return None, None
-    first, true = result["estimates"][0], result["true_error"]
-    position = (None if first["dx_mm"] is None or first["dy_mm"] is None else
-                math.hypot(first["dx_mm"] - true["dx_mm"], first["dy_mm"] - true["dy_mm"]))
-    angle = (None if first["dtheta_deg"] is None or objects.get(result["object"]).rotating
-             else abs(first["dtheta_deg"] - true["dtheta_deg"]))
-    return position, angle
+    return estimate_errors(result["estimates"][0], result["true_error"],
+                           objects.get(result["object"]).symmetry_period)
 
 
 def table(rows: dict[str, dict]) -> str:

@@ -278,16 +278,29 @@ def first_estimate(estimates: list[dict]) -> dict:
             for key in ("dx_mm", "dy_mm", "dtheta_deg")}
 
 
-def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, period: float | None) -> None:
-    """Add an estimate's errors; a turn's is taken modulo the body's symmetry ``period`` (rad;
-    None for a rotating body, whose turn is not estimated): a turn by a whole period is the
-    same pose."""
+def estimate_errors(estimate: dict, truth: dict,
+                    period: float | None) -> tuple[float | None, float | None]:
+    """A JSON estimate's position error ``|(Δx̂, Δŷ) - (Δx, Δy)|`` (mm; None unless both were
+    estimated) and angle error (degrees; None if not estimated), the turn taken modulo the body's
+    symmetry ``period`` (rad; None for a rotating body, whose turn is no estimate): a turn by a
+    whole period is the same pose."""
+    position = angle = None
     if estimate["dx_mm"] is not None and estimate["dy_mm"] is not None:
-        stats.position_mm.append(math.hypot(estimate["dx_mm"] - truth["dx_mm"],
-                                            estimate["dy_mm"] - truth["dy_mm"]))
+        position = math.hypot(estimate["dx_mm"] - truth["dx_mm"],
+                              estimate["dy_mm"] - truth["dy_mm"])
     if estimate["dtheta_deg"] is not None and period is not None:
         turn = math.radians(estimate["dtheta_deg"] - truth["dtheta_deg"])
-        stats.angle_deg.append(abs(math.degrees(wrap(turn, period))))
+        angle = abs(math.degrees(wrap(turn, period)))
+    return position, angle
+
+
+def _add_estimate(stats: ErrorStats, estimate: dict, truth: dict, period: float | None) -> None:
+    """Add an estimate's :func:`estimate_errors` to ``stats``."""
+    position, angle = estimate_errors(estimate, truth, period)
+    if position is not None:
+        stats.position_mm.append(position)
+    if angle is not None:
+        stats.angle_deg.append(angle)
 
 
 def _percent(cell: Cell) -> str:
